@@ -1,0 +1,935 @@
+//! The scenario document: what to run. Parsed by serde from JSON (unknown fields refused, every
+//! type checked, the path of a bad value named), then [`Scenario::validate`] checks ranges and
+//! the rules between fields and fills in the defaults that depend on other fields, so that the
+//! scenario "as run" (its serialisation) states every value and parses back to itself.
+//!
+//! Defaults that are model parameters (the engine's and motors' forces, speeds and phases,
+//! block positions, the block edge) come from the model's parameter table, the one source of
+//! truth that the FMU reads too.
+
+use crate::error::{from_value, FieldError};
+use crate::limits::*;
+use agrivib_model::parameters::{grade_code, parameter_index, ROAD_GRADES};
+use agrivib_model::simulation::{road_substep_travel, substep_count};
+use agrivib_model::{output_index, Parameters, Vehicle};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+
+/// km/h per m/s.
+pub(crate) const KMH_PER_MS: f64 = 3.6;
+
+/// What is run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// A random road of the given grade, stationary: statistics after `settle_s`.
+    RandomRoad,
+    /// One or two blocks across both tracks on a road of the given grade (the paper's pulse
+    /// test): the response from rest.
+    BlockTest,
+    /// The random road twice on the same profile: with the engine and motors as given
+    /// (`coupled`) and with both off (`road_only`), and their ratio.
+    Compare,
+}
+
+/// How the response is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Simulate from rest and analyse the histories.
+    #[default]
+    Time,
+    /// The exact response PSD on a random road from the frequency response, without
+    /// simulating (`random_road` and `compare` only).
+    Spectral,
+}
+
+/// Road grade (ISO 8608 / GB 7031): `none` (a flat road), or `A` (smoothest) … `H`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+pub enum Grade {
+    #[serde(rename = "none")]
+    None,
+    A,
+    B,
+    C,
+    #[default]
+    D,
+    E,
+    F,
+    G,
+    H,
+}
+
+impl Grade {
+    /// The name used in documents and in the model's table (`none`, `A` … `H`).
+    pub fn name(self) -> &'static str {
+        ROAD_GRADES[self as usize]
+    }
+
+    /// The model's grade code: none = 0, A = 1 … H = 8.
+    pub fn code(self) -> f64 {
+        grade_code(self.name()).expect("the grade names are the model's")
+    }
+}
+
+fn model_default(name: &str) -> f64 {
+    Parameters::default()
+        .get(name)
+        .expect("a parameter of the model's table")
+}
+
+/// The defaults of the documents' fields, read from [`crate::limits`] and the model's table.
+mod defaults {
+    use super::*;
+    pub fn speed_kmh() -> f64 {
+        DEFAULT_SPEED_KMH
+    }
+    pub fn seed() -> u64 {
+        DEFAULT_SEED
+    }
+    pub fn duration_s() -> f64 {
+        DEFAULT_DURATION_S
+    }
+    pub fn sample_rate_hz() -> f64 {
+        DEFAULT_SAMPLE_RATE_HZ
+    }
+    pub fn outputs() -> Vec<String> {
+        DEFAULT_OUTPUTS.iter().map(|s| s.to_string()).collect()
+    }
+    pub fn segment_s() -> f64 {
+        agrivib_model::analysis::DEFAULT_SEGMENT_DURATION_S
+    }
+    pub fn engine_speed() -> f64 {
+        model_default("engine_speed")
+    }
+    pub fn engine_force() -> f64 {
+        model_default("engine_force")
+    }
+    pub fn engine_phase() -> f64 {
+        model_default("engine_phase")
+    }
+    pub fn engine_order() -> f64 {
+        model_default("engine_order")
+    }
+    pub fn engine_cylinders() -> u32 {
+        model_default("engine_cylinders") as u32
+    }
+    pub fn engine_strokes() -> u32 {
+        model_default("engine_strokes") as u32
+    }
+    pub fn motor_speed() -> f64 {
+        model_default("motor_speed")
+    }
+    pub fn motor_force() -> f64 {
+        model_default("motor_force")
+    }
+    pub fn motor_pole_pairs() -> u32 {
+        model_default("motor_pole_pairs") as u32
+    }
+    pub fn motor_phases() -> [f64; 6] {
+        std::array::from_fn(|i| model_default(MOTOR_PHASES[i]))
+    }
+}
+
+/// The engine source (paper eq. 1): `force · sin(2π f t + phase)` on the engine block,
+/// `f = speed_rpm · order · cylinders / (60 · strokes)`. Defaults: the model's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Engine {
+    /// On or off; default off (`compare`: on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on: Option<bool>,
+    /// Crankshaft speed, rpm.
+    #[serde(default = "defaults::engine_speed")]
+    #[schemars(range(min = 0.0))]
+    pub speed_rpm: f64,
+    /// Force amplitude, N.
+    #[serde(default = "defaults::engine_force")]
+    #[schemars(range(min = 0.0))]
+    pub force: f64,
+    /// Phase, rad.
+    #[serde(default = "defaults::engine_phase")]
+    pub phase: f64,
+    /// Excitation order.
+    #[serde(default = "defaults::engine_order")]
+    #[schemars(range(min = 0.0))]
+    pub order: f64,
+    /// Number of cylinders.
+    #[serde(default = "defaults::engine_cylinders")]
+    #[schemars(range(min = 1))]
+    pub cylinders: u32,
+    /// Strokes per cycle (2 or 4).
+    #[serde(default = "defaults::engine_strokes")]
+    #[schemars(range(min = 1))]
+    pub strokes: u32,
+}
+
+impl Default for Engine {
+    fn default() -> Self {
+        Engine {
+            on: None,
+            speed_rpm: defaults::engine_speed(),
+            force: defaults::engine_force(),
+            phase: defaults::engine_phase(),
+            order: defaults::engine_order(),
+            cylinders: defaults::engine_cylinders(),
+            strokes: defaults::engine_strokes(),
+        }
+    }
+}
+
+/// The six in-wheel drive motors (paper eq. 4): `force · sin(2π f t + phases[i])` on wheel
+/// i + 1, `f = 2 · speed_rpm · pole_pairs / 60`. Defaults: the model's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Motors {
+    /// On or off; default off (`compare`: on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on: Option<bool>,
+    /// Rotor speed, rpm.
+    #[serde(default = "defaults::motor_speed")]
+    #[schemars(range(min = 0.0))]
+    pub speed_rpm: f64,
+    /// Force amplitude on each wheel, N.
+    #[serde(default = "defaults::motor_force")]
+    #[schemars(range(min = 0.0))]
+    pub force: f64,
+    /// Pole pairs.
+    #[serde(default = "defaults::motor_pole_pairs")]
+    #[schemars(range(min = 1))]
+    pub pole_pairs: u32,
+    /// Phase of each wheel's motor, rad, wheels 1 … 6.
+    #[serde(default = "defaults::motor_phases")]
+    pub phases: [f64; 6],
+}
+
+impl Default for Motors {
+    fn default() -> Self {
+        Motors {
+            on: None,
+            speed_rpm: defaults::motor_speed(),
+            force: defaults::motor_force(),
+            pole_pairs: defaults::motor_pole_pairs(),
+            phases: defaults::motor_phases(),
+        }
+    }
+}
+
+/// A block across both tracks (raised-cosine edges of `block_edge`); m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    /// Height of the flat top, m.
+    pub height: f64,
+    /// Start of the rising edge ahead of the front axle at t = 0, m; default the model's
+    /// (12.5 m for the first block, 22.5 m for the second).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<f64>,
+    /// Length of the flat top, m; default the model's (0.3 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0))]
+    pub length: Option<f64>,
+}
+
+/// Welch settings and the reported band.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PsdRequest {
+    /// Longest Welch segment, s: segments are the largest power of two of samples not above
+    /// it nor the analysed record, with half overlap.
+    #[serde(default = "defaults::segment_s")]
+    #[schemars(range(max = MAX_SEGMENT_S), extend("exclusiveMinimum" = 0))]
+    pub segment_s: f64,
+    /// Highest frequency reported, Hz; default the Nyquist frequency `sample_rate_hz / 2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub max_frequency_hz: Option<f64>,
+}
+
+impl Default for PsdRequest {
+    fn default() -> Self {
+        PsdRequest {
+            segment_s: defaults::segment_s(),
+            max_frequency_hz: None,
+        }
+    }
+}
+
+/// How a time series is returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SeriesFormat {
+    /// One array of numbers per channel.
+    #[default]
+    Json,
+    /// One CSV text, `time_s,<outputs>`.
+    Csv,
+}
+
+/// A request for the histories, decimated to `rate_hz`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSeriesRequest {
+    /// Rate of the returned series, Hz; `sample_rate_hz / rate_hz` must be a whole number
+    /// (every k-th sample is kept, without filtering). Default `sample_rate_hz`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub rate_hz: Option<f64>,
+    #[serde(default)]
+    pub format: SeriesFormat,
+}
+
+/// A scenario: what to run, on which road, with which sources, and what to report. Every
+/// field but `kind` has a default; the scenario as run (in every result) states them all.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub kind: Kind,
+    /// Free text (the presets cite the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(length(max = MAX_DESCRIPTION_CHARS))]
+    pub description: Option<String>,
+    #[serde(default)]
+    pub method: Method,
+    /// Vehicle speed, km/h.
+    #[serde(default = "defaults::speed_kmh")]
+    #[schemars(range(max = MAX_SPEED_KMH), extend("exclusiveMinimum" = 0))]
+    pub speed_kmh: f64,
+    #[serde(default)]
+    pub grade: Grade,
+    /// Seed of the road's random phases.
+    #[serde(default = "defaults::seed")]
+    #[schemars(range(max = 2_147_483_647))]
+    pub seed: u64,
+    /// Simulated time from rest, s.
+    #[serde(default = "defaults::duration_s")]
+    #[schemars(range(max = MAX_DURATION_S), extend("exclusiveMinimum" = 0))]
+    pub duration_s: f64,
+    /// Samples per second, one exact step each, Hz.
+    #[serde(default = "defaults::sample_rate_hz")]
+    #[schemars(range(min = MIN_SAMPLE_RATE_HZ, max = MAX_SAMPLE_RATE_HZ))]
+    pub sample_rate_hz: f64,
+    /// Start-up time left out of every statistic, s, in [0, duration_s); default 10 s
+    /// (`block_test`: 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0))]
+    pub settle_s: Option<f64>,
+    #[serde(default)]
+    pub engine: Engine,
+    #[serde(default)]
+    pub motors: Motors,
+    /// `block_test` only (required there): one or two blocks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schemars(length(max = MAX_BLOCKS))]
+    pub blocks: Vec<Block>,
+    /// `block_test` only: raised-cosine edge length of the blocks, m; default the model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub block_edge: Option<f64>,
+    /// Any other parameter of the model's table (`GET /v1/model`) by name, SI units. Those
+    /// that a field above sets (`speed`, `road_grade`, `engine_force`, …) are given there.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, f64>,
+    /// Channels to analyse: names of the model's output table (`GET /v1/model`).
+    #[serde(default = "defaults::outputs")]
+    #[schemars(length(min = 1, max = MAX_OUTPUTS))]
+    pub outputs: Vec<String>,
+    #[serde(default)]
+    pub psd: PsdRequest,
+    /// Return the histories; default not returned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_series: Option<TimeSeriesRequest>,
+}
+
+pub(crate) const MOTOR_PHASES: [&str; 6] = [
+    "motor_phase_1",
+    "motor_phase_2",
+    "motor_phase_3",
+    "motor_phase_4",
+    "motor_phase_5",
+    "motor_phase_6",
+];
+const BLOCK_PARAMETERS: [[&str; 3]; 2] = [
+    ["block_1_height", "block_1_position", "block_1_length"],
+    ["block_2_height", "block_2_position", "block_2_length"],
+];
+
+/// The model parameters that scenario fields set, and the field (JSON path).
+const OWNED_PARAMETERS: [(&str, &str); 21] = [
+    ("speed", "speed_kmh"),
+    ("road_grade", "grade"),
+    ("road_seed", "seed"),
+    ("engine_excitation", "engine.on"),
+    ("engine_speed", "engine.speed_rpm"),
+    ("engine_force", "engine.force"),
+    ("engine_phase", "engine.phase"),
+    ("engine_order", "engine.order"),
+    ("engine_cylinders", "engine.cylinders"),
+    ("engine_strokes", "engine.strokes"),
+    ("motor_excitation", "motors.on"),
+    ("motor_speed", "motors.speed_rpm"),
+    ("motor_force", "motors.force"),
+    ("motor_pole_pairs", "motors.pole_pairs"),
+    ("motor_phase_1", "motors.phases[0]"),
+    ("motor_phase_2", "motors.phases[1]"),
+    ("motor_phase_3", "motors.phases[2]"),
+    ("motor_phase_4", "motors.phases[3]"),
+    ("motor_phase_5", "motors.phases[4]"),
+    ("motor_phase_6", "motors.phases[5]"),
+    ("block_edge", "block_edge"),
+];
+
+/// The scenario field of a model parameter (`parameters.<name>` for the rest).
+fn scenario_field(parameter: &str) -> String {
+    if let Some((_, path)) = OWNED_PARAMETERS.iter().find(|(p, _)| *p == parameter) {
+        return path.to_string();
+    }
+    for (k, names) in BLOCK_PARAMETERS.iter().enumerate() {
+        if let Some(j) = names.iter().position(|n| *n == parameter) {
+            return format!("blocks[{k}].{}", ["height", "position", "length"][j]);
+        }
+    }
+    format!("parameters.{parameter}")
+}
+
+/// Checks `value` against the model's rule for `parameter`, naming `field` if it breaks it.
+fn check_parameter(parameter: &str, value: f64, field: &str) -> Result<(), FieldError> {
+    Parameters::default()
+        .set(parameter, value)
+        .map_err(|e| FieldError::new(field, value, e.reason))
+}
+
+fn check_range(field: &str, v: f64, ok: bool, what: String) -> Result<(), FieldError> {
+    if ok && v.is_finite() {
+        Ok(())
+    } else {
+        Err(FieldError::new(field, v, format!("must be {what}")))
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario document: serde's checks (unknown fields, types), then
+    /// [`Scenario::validate`].
+    pub fn from_value(doc: &Value) -> Result<Scenario, FieldError> {
+        if !doc.is_object() {
+            // serde would read a struct from an array too, and name its elements.
+            return Err(FieldError::new(
+                "",
+                doc.clone(),
+                "must be a JSON object (a scenario)",
+            ));
+        }
+        let mut s: Scenario = from_value(doc)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every range and the rules between fields, fills in the defaults that depend on
+    /// other fields, then runs the model's own validation (its parameter rules and its
+    /// assembly) and the work limits, so that an accepted scenario runs.
+    pub fn validate(&mut self) -> Result<(), FieldError> {
+        self.check_fields()?;
+        self.fill_defaults();
+        self.check_between_fields()?;
+        let p = self.model_parameters();
+        // The model's rules, and its assembly (a geometry that makes M or K singular).
+        p.validate()
+            .and_then(|()| Vehicle::new(&p).map(|_| ()))
+            .map_err(|e| {
+                let value = if e.name == "speed" {
+                    json!(self.speed_kmh)
+                } else {
+                    json!(e.value)
+                };
+                FieldError::new(scenario_field(&e.name), value, e.reason)
+            })?;
+        if self.method == Method::Time {
+            self.check_work(&p)?;
+        }
+        Ok(())
+    }
+
+    /// Each field on its own.
+    fn check_fields(&self) -> Result<(), FieldError> {
+        if let Some(d) = &self.description {
+            if d.chars().count() > MAX_DESCRIPTION_CHARS {
+                return Err(FieldError::new(
+                    "description",
+                    format!("{}…", d.chars().take(40).collect::<String>()),
+                    format!("longer than {MAX_DESCRIPTION_CHARS} characters"),
+                ));
+            }
+        }
+        let v = self.speed_kmh;
+        check_range(
+            "speed_kmh",
+            v,
+            v > 0.0 && v <= MAX_SPEED_KMH,
+            format!("> 0 and <= {MAX_SPEED_KMH} km/h"),
+        )?;
+        check_parameter("road_seed", self.seed as f64, "seed")?;
+        let v = self.duration_s;
+        check_range(
+            "duration_s",
+            v,
+            v > 0.0 && v <= MAX_DURATION_S,
+            format!("> 0 and <= {MAX_DURATION_S} s"),
+        )?;
+        let v = self.sample_rate_hz;
+        check_range(
+            "sample_rate_hz",
+            v,
+            (MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&v),
+            format!("in [{MIN_SAMPLE_RATE_HZ}, {MAX_SAMPLE_RATE_HZ}] Hz"),
+        )?;
+        if let Some(v) = self.settle_s {
+            check_range(
+                "settle_s",
+                v,
+                v >= 0.0 && v < self.duration_s,
+                format!(">= 0 and less than duration_s = {}", self.duration_s),
+            )?;
+        }
+        self.check_sources()?;
+        self.check_blocks()?;
+        self.check_parameters()?;
+        self.check_outputs()?;
+        self.check_psd_and_series()
+    }
+
+    fn check_sources(&self) -> Result<(), FieldError> {
+        let e = &self.engine;
+        for (field, parameter, value) in [
+            ("engine.speed_rpm", "engine_speed", e.speed_rpm),
+            ("engine.force", "engine_force", e.force),
+            ("engine.phase", "engine_phase", e.phase),
+            ("engine.order", "engine_order", e.order),
+            ("engine.cylinders", "engine_cylinders", e.cylinders as f64),
+            ("engine.strokes", "engine_strokes", e.strokes as f64),
+            ("motors.speed_rpm", "motor_speed", self.motors.speed_rpm),
+            ("motors.force", "motor_force", self.motors.force),
+            (
+                "motors.pole_pairs",
+                "motor_pole_pairs",
+                self.motors.pole_pairs as f64,
+            ),
+        ] {
+            check_parameter(parameter, value, field)?;
+        }
+        for (i, &phase) in self.motors.phases.iter().enumerate() {
+            check_parameter(MOTOR_PHASES[i], phase, &format!("motors.phases[{i}]"))?;
+        }
+        Ok(())
+    }
+
+    fn check_blocks(&self) -> Result<(), FieldError> {
+        if self.kind != Kind::BlockTest {
+            if !self.blocks.is_empty() {
+                return Err(FieldError::new(
+                    "blocks",
+                    json!(self.blocks),
+                    "only for kind block_test",
+                ));
+            }
+            if let Some(edge) = self.block_edge {
+                return Err(FieldError::new(
+                    "block_edge",
+                    edge,
+                    "only for kind block_test",
+                ));
+            }
+            return Ok(());
+        }
+        if !(1..=MAX_BLOCKS).contains(&self.blocks.len()) {
+            return Err(FieldError::new(
+                "blocks",
+                json!(self.blocks),
+                "required for block_test: an array of 1 or 2 blocks {height, position, length} (m)",
+            ));
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            let [h, p, l] = BLOCK_PARAMETERS[i];
+            check_parameter(h, b.height, &format!("blocks[{i}].height"))?;
+            if let Some(v) = b.position {
+                check_parameter(p, v, &format!("blocks[{i}].position"))?;
+            }
+            if let Some(v) = b.length {
+                check_parameter(l, v, &format!("blocks[{i}].length"))?;
+            }
+        }
+        if let Some(edge) = self.block_edge {
+            check_parameter("block_edge", edge, "block_edge")?;
+        }
+        Ok(())
+    }
+
+    fn check_parameters(&self) -> Result<(), FieldError> {
+        for (name, &value) in &self.parameters {
+            let field = format!("parameters.{name}");
+            if BLOCK_PARAMETERS.iter().flatten().any(|n| n == name) {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    "blocks are given in `blocks` ([{height, position, length}])",
+                ));
+            }
+            if let Some((_, home)) = OWNED_PARAMETERS.iter().find(|(p, _)| p == name) {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    format!("set by the scenario field `{home}`: give it there (speed_kmh in km/h, grade as a letter)"),
+                ));
+            }
+            if parameter_index(name).is_none() {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    "unknown parameter (the names are those of the model's parameter table)",
+                ));
+            }
+            check_parameter(name, value, &field)?;
+        }
+        Ok(())
+    }
+
+    fn check_outputs(&self) -> Result<(), FieldError> {
+        if !(1..=MAX_OUTPUTS).contains(&self.outputs.len()) {
+            return Err(FieldError::new(
+                "outputs",
+                json!(self.outputs),
+                format!("must be an array of 1 to {MAX_OUTPUTS} output names"),
+            ));
+        }
+        for (i, name) in self.outputs.iter().enumerate() {
+            let field = format!("outputs[{i}]");
+            if output_index(name).is_none() {
+                return Err(FieldError::new(
+                    field,
+                    name.as_str(),
+                    "unknown output (the names are those of the model's output table, e.g. a_cab, F_tyre_1, z_a_ddot)",
+                ));
+            }
+            if self.outputs[..i].contains(name) {
+                return Err(FieldError::new(field, name.as_str(), "given twice"));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_psd_and_series(&self) -> Result<(), FieldError> {
+        let v = self.psd.segment_s;
+        check_range(
+            "psd.segment_s",
+            v,
+            v > 0.0 && v <= MAX_SEGMENT_S,
+            format!("> 0 and <= {MAX_SEGMENT_S} s"),
+        )?;
+        let nyquist = self.sample_rate_hz / 2.0;
+        if let Some(v) = self.psd.max_frequency_hz {
+            check_range(
+                "psd.max_frequency_hz",
+                v,
+                v > 0.0 && v <= nyquist,
+                format!("> 0 and <= the Nyquist frequency sample_rate_hz / 2 = {nyquist} Hz"),
+            )?;
+        }
+        if let Some(rate_hz) = self.time_series.as_ref().and_then(|t| t.rate_hz) {
+            let decimation = self.sample_rate_hz / rate_hz;
+            if !(rate_hz > 0.0
+                && rate_hz <= self.sample_rate_hz
+                && (decimation - decimation.round()).abs() <= 1e-9 * decimation)
+            {
+                return Err(FieldError::new(
+                    "time_series.rate_hz",
+                    rate_hz,
+                    format!("must divide sample_rate_hz = {} Hz a whole number of times (every k-th sample is kept)", self.sample_rate_hz),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The defaults that depend on other fields, so that the scenario as run states them.
+    fn fill_defaults(&mut self) {
+        let sources_on = self.kind == Kind::Compare;
+        self.settle_s.get_or_insert(self.kind.default_settle_s());
+        self.engine.on.get_or_insert(sources_on);
+        self.motors.on.get_or_insert(sources_on);
+        self.psd
+            .max_frequency_hz
+            .get_or_insert(self.sample_rate_hz / 2.0);
+        if let Some(ts) = &mut self.time_series {
+            ts.rate_hz.get_or_insert(self.sample_rate_hz);
+        }
+        if self.kind == Kind::BlockTest {
+            let p = Parameters::default();
+            for (i, b) in self.blocks.iter_mut().enumerate() {
+                b.position
+                    .get_or_insert(model_default(BLOCK_PARAMETERS[i][1]));
+                b.length
+                    .get_or_insert(model_default(BLOCK_PARAMETERS[i][2]));
+            }
+            self.block_edge.get_or_insert(p.block_edge);
+        }
+    }
+
+    /// The checks between fields, once the defaults are filled in.
+    fn check_between_fields(&self) -> Result<(), FieldError> {
+        if self.kind == Kind::BlockTest && self.method == Method::Spectral {
+            return Err(FieldError::new(
+                "method",
+                "spectral",
+                "the spectral method needs a stationary random road: random_road or compare only",
+            ));
+        }
+        if self.kind == Kind::Compare && !self.engine_on() && !self.motors_on() {
+            return Err(FieldError::new(
+                "engine.on",
+                false,
+                "compare runs with the engine and motors and without: turn one of them on",
+            ));
+        }
+        if self.method == Method::Spectral && self.time_series.is_some() {
+            return Err(FieldError::new(
+                "time_series",
+                json!(self.time_series),
+                "the spectral method has no time history",
+            ));
+        }
+        if self.analysed_samples() < MIN_ANALYSED_SAMPLES {
+            return Err(FieldError::new(
+                "settle_s",
+                self.settle_s(),
+                format!(
+                    "leaves {} samples to analyse; at least {MIN_ANALYSED_SAMPLES} are needed (lengthen duration_s)",
+                    self.analysed_samples()
+                ),
+            ));
+        }
+        if self.segment_length() < MIN_SEGMENT_LENGTH {
+            return Err(FieldError::new(
+                "psd.segment_s",
+                self.psd.segment_s,
+                format!(
+                    "gives segments of {} samples at {} Hz; at least {MIN_SEGMENT_LENGTH} are needed",
+                    self.segment_length(),
+                    self.sample_rate_hz
+                ),
+            ));
+        }
+        let df = self.sample_rate_hz / self.segment_length() as f64;
+        let max_frequency_hz = self.max_frequency_hz();
+        let bins =
+            ((max_frequency_hz / df).floor() as usize + 1).min(self.segment_length() / 2 + 1);
+        if bins * self.outputs.len() > MAX_PSD_VALUES {
+            return Err(FieldError::new(
+                "psd.max_frequency_hz",
+                max_frequency_hz,
+                format!(
+                    "{bins} bins of {df} Hz for each of {} outputs is over the limit of {MAX_PSD_VALUES} values: a lower max_frequency_hz or shorter psd.segment_s",
+                    self.outputs.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The limits on a simulation's size, and tones the sample rate can carry.
+    fn check_work(&self, p: &Parameters) -> Result<(), FieldError> {
+        let steps = self.steps() as f64;
+        if steps > MAX_SAMPLES as f64 {
+            return Err(FieldError::new(
+                "duration_s",
+                self.duration_s,
+                format!("duration_s × sample_rate_hz = {steps} steps is over the limit of {MAX_SAMPLES}"),
+            ));
+        }
+        let stored = (steps + 1.0) * self.outputs.len() as f64;
+        if stored > MAX_STORED_VALUES as f64 {
+            return Err(FieldError::new(
+                "outputs",
+                json!(self.outputs),
+                format!("{stored} samples over all outputs is over the limit of {MAX_STORED_VALUES}: fewer outputs or a shorter run"),
+            ));
+        }
+        if let Some(travel) = road_substep_travel(p) {
+            // The stepper's own sub-step rule, ahead of building a road.
+            let per_step = substep_count(p, 1.0 / self.sample_rate_hz) as f64;
+            if steps * per_step > MAX_SUBSTEPS as f64 {
+                return Err(FieldError::new(
+                    "duration_s",
+                    self.duration_s,
+                    format!(
+                        "{} exact sub-steps (the road is followed every {travel} m) is over the limit of {MAX_SUBSTEPS}",
+                        steps * per_step
+                    ),
+                ));
+            }
+        }
+        let nyquist = self.sample_rate_hz / 2.0;
+        for (on, name, f) in [
+            (self.engine_on(), "engine", p.engine_frequency()),
+            (self.motors_on(), "motor", p.motor_frequency()),
+        ] {
+            if on && f >= nyquist {
+                return Err(FieldError::new(
+                    "sample_rate_hz",
+                    self.sample_rate_hz,
+                    format!(
+                        "the {name} tone at {f} Hz needs sample_rate_hz > {} Hz (twice the tone)",
+                        2.0 * f
+                    ),
+                ));
+            }
+        }
+        if let Some(ts) = &self.time_series {
+            let k = self.decimation(ts);
+            let values = (self.steps() / k + 1) * self.outputs.len();
+            if values > MAX_TIME_SERIES_VALUES {
+                return Err(FieldError::new(
+                    "time_series.rate_hz",
+                    self.series_rate_hz(ts),
+                    format!("gives {values} values over all outputs, over the limit of {MAX_TIME_SERIES_VALUES}: a lower rate or a shorter run"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The model parameters of this scenario (once validated, they are valid).
+    pub fn model_parameters(&self) -> Parameters {
+        let mut p = Parameters::default();
+        for (name, value) in self.parameter_values() {
+            p.set_index(parameter_index(name).expect("a parameter name"), value);
+        }
+        p
+    }
+
+    /// Every parameter this scenario sets, with its value, in the order they apply.
+    fn parameter_values(&self) -> Vec<(&str, f64)> {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        let (e, m) = (&self.engine, &self.motors);
+        let mut v: Vec<(&str, f64)> = vec![
+            ("speed", self.speed_kmh / KMH_PER_MS),
+            ("road_grade", self.grade.code()),
+            ("road_seed", self.seed as f64),
+            ("engine_excitation", flag(self.engine_on())),
+            ("engine_speed", e.speed_rpm),
+            ("engine_force", e.force),
+            ("engine_phase", e.phase),
+            ("engine_order", e.order),
+            ("engine_cylinders", e.cylinders as f64),
+            ("engine_strokes", e.strokes as f64),
+            ("motor_excitation", flag(self.motors_on())),
+            ("motor_speed", m.speed_rpm),
+            ("motor_force", m.force),
+            ("motor_pole_pairs", m.pole_pairs as f64),
+        ];
+        for (i, phase) in m.phases.iter().enumerate() {
+            v.push((MOTOR_PHASES[i], *phase));
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            let [h, p, l] = BLOCK_PARAMETERS[i];
+            v.push((h, b.height));
+            v.push((p, b.position.unwrap_or_else(|| model_default(p))));
+            v.push((l, b.length.unwrap_or_else(|| model_default(l))));
+        }
+        if let Some(edge) = self.block_edge {
+            v.push(("block_edge", edge));
+        }
+        for (name, value) in &self.parameters {
+            v.push((name.as_str(), *value));
+        }
+        v
+    }
+
+    /// Whether the engine runs (its default depends on the kind).
+    pub fn engine_on(&self) -> bool {
+        self.engine.on.unwrap_or(self.kind == Kind::Compare)
+    }
+
+    /// Whether the motors run (their default depends on the kind).
+    pub fn motors_on(&self) -> bool {
+        self.motors.on.unwrap_or(self.kind == Kind::Compare)
+    }
+
+    /// Start-up time left out, s.
+    pub fn settle_s(&self) -> f64 {
+        self.settle_s.unwrap_or(self.kind.default_settle_s())
+    }
+
+    /// Highest PSD frequency reported, Hz.
+    pub fn max_frequency_hz(&self) -> f64 {
+        self.psd
+            .max_frequency_hz
+            .unwrap_or(self.sample_rate_hz / 2.0)
+    }
+
+    /// Rate of the returned time series, Hz.
+    pub fn series_rate_hz(&self, request: &TimeSeriesRequest) -> f64 {
+        request.rate_hz.unwrap_or(self.sample_rate_hz)
+    }
+
+    /// Every how many samples the time series keeps one.
+    pub fn decimation(&self, request: &TimeSeriesRequest) -> usize {
+        (self.sample_rate_hz / self.series_rate_hz(request)).round() as usize
+    }
+
+    /// One side of a `compare`: a `random_road` with the sources as given (`coupled`) or off.
+    pub fn compare_side(&self, coupled: bool) -> Scenario {
+        let mut s = self.clone();
+        s.kind = Kind::RandomRoad;
+        s.description = Some(if coupled {
+            "compare: with the engine and motors as given".into()
+        } else {
+            "compare: road only, engine and motors off".into()
+        });
+        if !coupled {
+            s.engine.on = Some(false);
+            s.motors.on = Some(false);
+        }
+        s
+    }
+
+    /// Time steps of the run, `round(duration_s × sample_rate_hz)` (the stepper's count).
+    pub fn steps(&self) -> usize {
+        (self.duration_s * self.sample_rate_hz).round() as usize
+    }
+
+    /// Samples left out at the start, `round(settle_s × sample_rate_hz)`.
+    pub fn settle_samples(&self) -> usize {
+        (self.settle_s() * self.sample_rate_hz).round() as usize
+    }
+
+    /// Samples analysed: the steps' samples (k = 0 ..= steps) after the settle time.
+    pub fn analysed_samples(&self) -> usize {
+        (self.steps() + 1).saturating_sub(self.settle_samples())
+    }
+
+    /// Welch segment length for the analysed record (also the spectral method's grid).
+    pub fn segment_length(&self) -> usize {
+        let wanted = (self.sample_rate_hz * self.psd.segment_s).round() as usize;
+        largest_power_of_two_at_most(wanted.min(self.analysed_samples()))
+    }
+}
+
+impl Kind {
+    /// Start-up time left out by default, s.
+    pub fn default_settle_s(self) -> f64 {
+        if self == Kind::BlockTest {
+            0.0
+        } else {
+            DEFAULT_SETTLE_S
+        }
+    }
+}
+
+fn largest_power_of_two_at_most(m: usize) -> usize {
+    if m == 0 {
+        0
+    } else {
+        1 << (usize::BITS - 1 - m.leading_zeros())
+    }
+}

@@ -1,0 +1,43 @@
+//! agrivib's scenario engine: the documents that say what to run, their validation, the
+//! presets, batches and sweeps, the run (time and spectral) and the typed results. The CLI
+//! (`agrivib run`), the HTTP service, the paper report and any worker stand on it, so the same
+//! document gives the same numbers everywhere; it knows nothing of HTTP or storage.
+//!
+//! - [`document`]: [`Scenario`] and its parts, [`Scenario::validate`].
+//! - [`request`]: [`ScenarioRequest`] (a scenario, or a preset with a merge patch),
+//!   [`BatchRequest`] (a list, or a sweep), the presets.
+//! - [`run()`]: a scenario in, a [`ScenarioResult`] out.
+//! - [`result`]: the typed results; [`series`]: time series as columns and CSV.
+//! - [`schema`]: the JSON Schemas derived from the same types.
+//! - [`limits`]: every limit and default, with its unit.
+//!
+//! Errors in a document are [`FieldError`]s naming the JSON path (`engine.force`,
+//! `blocks[1].height`, `scenarios[2].grade`, `sweep.values[1]`) and the value.
+
+pub mod document;
+pub mod error;
+pub mod limits;
+pub mod request;
+pub mod result;
+mod run;
+pub mod schema;
+pub mod series;
+
+pub use document::{
+    Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFormat,
+    TimeSeriesRequest,
+};
+pub use error::{parse_json, FieldError, RunError};
+pub use request::{
+    merge_patch, preset_document, preset_names, BatchList, BatchRequest, BatchSweep, PresetRequest,
+    ScenarioRequest, Sweep,
+};
+pub use result::{
+    ChannelResult, CompareResult, Peak, PsdResult, PsdSettings, Ratio, RideBand, RunResult,
+    ScenarioResult, TimeSeries, Tone,
+};
+pub use run::run;
+pub use series::{time_series_columns, time_series_csv, TimeSeriesColumns};
+
+#[cfg(test)]
+mod tests;

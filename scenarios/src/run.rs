@@ -1,0 +1,400 @@
+//! The run: a validated [`Scenario`] in, a typed [`ScenarioResult`] out. The time method is the
+//! model crate's stepper ([`agrivib_model::simulation::run`], one exact step per sample from
+//! rest — the FMU's too) followed by the analysis of each channel after the settle time; the
+//! spectral method is the exact response PSD from the frequency response, without simulating.
+//!
+//! - PSD, time method: Welch (periodic Hann, segments of the largest power of two of samples
+//!   not above `psd.segment_s` nor the analysed record, half overlap). The bins up to
+//!   `psd.max_frequency_hz` are reported; the peaks come from the whole estimate (a tone's
+//!   `power` is its A²/2). Welch leaves out the samples after the last whole segment
+//!   (`covered_samples`): nothing for a stationary record, but a block test's PSD sees only
+//!   the covered part.
+//! - Spectral method: the density is the exact road-response PSD on the bins
+//!   `k · sample_rate_hz / segment_length` (the grid of the Welch estimate of the same
+//!   scenario, so the two compare bin by bin); the engine and motor tones are listed in
+//!   `tones` (steady state from the frequency response); `rms` is `sqrt(Σ density · Δf + Σ
+//!   tone power)` and `weighted_rms` the same with `|Wk(f)|²`; `max_abs`, `crest_factor`,
+//!   `vdv` and `mtvv` need a time history and are null.
+//! - `ride_band` is computed on the whole PSD (the rectangle rule of `band_power`; spectral
+//!   tones inside the band are added to its `rms`).
+//!
+//! Everything but `timings` is a deterministic function of the scenario.
+
+use crate::document::{Kind, Method, Scenario};
+use crate::error::{failed, RunError};
+use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
+use crate::result::*;
+use crate::series::time_series;
+use agrivib_model::analysis::{
+    band_power, comfort, comfort_reaction, crest_factor, max_abs, psd_peaks, rms, welch_psd,
+    wk_weighting, Psd, WelchSettings,
+};
+use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
+use agrivib_model::road::{grade_gq_n0, road_psd};
+use agrivib_model::state_space::ENGINE_FORCE;
+use agrivib_model::{output_index, output_table, Model, Parameters, StateSpace};
+use num_complex::Complex64;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Share of the progress fraction that the simulation takes (the analysis takes the rest).
+const SIMULATE_SHARE: f64 = 0.9;
+
+/// Runs a validated scenario (CPU-bound, synchronous). `progress(fraction 0..1)` is called now
+/// and then; returning false cancels (→ `Err(RunError::Cancelled)`).
+pub fn run(
+    s: &Scenario,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<ScenarioResult, RunError> {
+    if s.kind != Kind::Compare {
+        return Ok(ScenarioResult::Run(Box::new(run_one(s, progress)?)));
+    }
+    let started = Instant::now();
+    let coupled = run_one(&s.compare_side(true), &mut |f| progress(0.5 * f))?;
+    let road_only = run_one(&s.compare_side(false), &mut |f| progress(0.5 + 0.5 * f))?;
+    let ratio = s
+        .outputs
+        .iter()
+        .map(|name| {
+            let (c, r) = (&coupled.channels[name], &road_only.channels[name]);
+            (name.clone(), ratio(c, r))
+        })
+        .collect();
+    Ok(ScenarioResult::Compare(Box::new(CompareResult {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        kind: Kind::Compare,
+        method: s.method,
+        scenario: s.clone(),
+        natural_frequencies_hz: coupled.natural_frequencies_hz.clone(),
+        timings: CompareTimings {
+            total_s: started.elapsed().as_secs_f64(),
+        },
+        ratio,
+        coupled,
+        road_only,
+    })))
+}
+
+fn ratio(c: &ChannelResult, r: &ChannelResult) -> Ratio {
+    let q = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) if b != 0.0 => Some(a / b),
+        _ => None,
+    };
+    let top = |ch: &ChannelResult| ch.peaks.first().map(|p| p.density);
+    Ratio {
+        rms: q(Some(c.rms), Some(r.rms)),
+        max_abs: q(c.max_abs, r.max_abs),
+        crest_factor: q(c.crest_factor, r.crest_factor),
+        weighted_rms: q(c.weighted_rms, r.weighted_rms),
+        vdv: q(c.vdv, r.vdv),
+        mtvv: q(c.mtvv, r.mtvv),
+        max_density: q(top(c), top(r)),
+        ride_band_rms: q(c.ride_band.rms, r.ride_band.rms),
+        ride_band_max_density: q(Some(c.ride_band.max_density), Some(r.ride_band.max_density)),
+    }
+}
+
+/// The reported part of a PSD: bins up to `max_frequency_hz`.
+fn reported_psd(psd: &Psd, max_frequency_hz: f64, settings: PsdSettings) -> PsdResult {
+    let n = psd.frequency_hz.partition_point(|&f| f <= max_frequency_hz);
+    PsdResult {
+        frequency_hz: psd.frequency_hz[..n].to_vec(),
+        density: psd.density[..n].to_vec(),
+        settings,
+    }
+}
+
+/// RMS and PSD maximum of the ride band ([`RIDE_BAND_HZ`]); `tone_power` adds the power of
+/// spectral tones inside it (a Welch estimate holds them in its bins). The RMS is given only
+/// for a stationary record (`stationary`).
+fn ride_band(psd: &Psd, tone_power: f64, stationary: bool) -> RideBand {
+    let (lo, hi) = RIDE_BAND_HZ;
+    let (mut max_density, mut at) = (0.0, None);
+    for (&f, &d) in psd.frequency_hz.iter().zip(&psd.density) {
+        if f >= lo && f <= hi && d > max_density {
+            (max_density, at) = (d, Some(f));
+        }
+    }
+    RideBand {
+        low_hz: lo,
+        high_hz: hi,
+        rms: stationary.then(|| (band_power(psd, lo, hi) + tone_power).sqrt()),
+        max_density,
+        max_density_frequency_hz: at,
+    }
+}
+
+fn peaks(psd: &Psd) -> Vec<Peak> {
+    psd_peaks(psd, PEAK_COUNT)
+        .into_iter()
+        .map(|p| Peak {
+            frequency_hz: p.frequency_hz,
+            density: p.density,
+            power: p.power,
+        })
+        .collect()
+}
+
+fn is_acceleration(unit: &str) -> bool {
+    unit == "m/s2"
+}
+
+/// One random-road or block-test run.
+fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunResult, RunError> {
+    let started = Instant::now();
+    let p = s.model_parameters();
+    let channels: Vec<usize> = s
+        .outputs
+        .iter()
+        .map(|o| output_index(o).ok_or_else(|| failed(format!("unknown output {o}"))))
+        .collect::<Result<_, _>>()?;
+    let (channel_results, natural, series, mut timings) = match s.method {
+        Method::Time => {
+            let model = Arc::new(Model::new(&p).map_err(failed)?);
+            let natural = natural_frequencies(&model.space.vehicle);
+            let build_s = started.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let histories = agrivib_model::simulation::run(
+                model,
+                s.duration_s,
+                s.sample_rate_hz,
+                &channels,
+                |f| progress(SIMULATE_SHARE * f),
+            )
+            .map_err(failed)?
+            .ok_or(RunError::Cancelled)?;
+            let simulate_s = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let skip = s.settle_samples();
+            let table = output_table();
+            let mut results = BTreeMap::new();
+            for (n, (name, history)) in s.outputs.iter().zip(&histories.values).enumerate() {
+                let unit = table[channels[n]].unit;
+                results.insert(name.clone(), analyse_history(s, &history[skip..], unit)?);
+                let done = SIMULATE_SHARE
+                    + (1.0 - SIMULATE_SHARE) * (n + 1) as f64 / channels.len() as f64;
+                if !progress(done) {
+                    return Err(RunError::Cancelled);
+                }
+            }
+            let series = s
+                .time_series
+                .as_ref()
+                .map(|request| time_series(s, request, &histories.values));
+            let timings = Timings {
+                build_s,
+                simulate_s,
+                analyse_s: t.elapsed().as_secs_f64(),
+                total_s: 0.0,
+            };
+            (results, natural, series, timings)
+        }
+        Method::Spectral => {
+            let space = StateSpace::new(&p).map_err(failed)?;
+            let natural = natural_frequencies(&space.vehicle);
+            let build_s = started.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let results = spectral_channels(s, &p, &space, &channels);
+            if !progress(1.0) {
+                return Err(RunError::Cancelled);
+            }
+            let timings = Timings {
+                build_s,
+                simulate_s: 0.0,
+                analyse_s: t.elapsed().as_secs_f64(),
+                total_s: 0.0,
+            };
+            (results, natural, None, timings)
+        }
+    };
+    timings.total_s = started.elapsed().as_secs_f64();
+    Ok(RunResult {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        kind: s.kind,
+        method: s.method,
+        scenario: s.clone(),
+        natural_frequencies_hz: natural.to_vec(),
+        excitation_frequencies_hz: ExcitationFrequencies {
+            engine: p.engine_frequency(),
+            motor: p.motor_frequency(),
+        },
+        analysis: Analysis {
+            sample_rate_hz: s.sample_rate_hz,
+            samples: s.steps() + 1,
+            settle_s: s.settle_s(),
+            analysed_samples: s.analysed_samples(),
+            analysed_duration_s: s.analysed_samples() as f64 / s.sample_rate_hz,
+        },
+        timings,
+        channels: channel_results,
+        time_series: series,
+    })
+}
+
+/// The statistics, comfort measures, PSD and peaks of one history after the settle time.
+fn analyse_history(s: &Scenario, x: &[f64], unit: &str) -> Result<ChannelResult, RunError> {
+    let fs = s.sample_rate_hz;
+    let segment_length = s.segment_length();
+    let overlap = segment_length / 2;
+    let settings = WelchSettings {
+        sample_rate_hz: fs,
+        segment_length,
+        overlap,
+    };
+    let psd = welch_psd(x, settings).map_err(failed)?;
+    let segments = (x.len() - segment_length) / (segment_length - overlap) + 1;
+    let psd_settings = PsdSettings::Welch {
+        window: "hann".into(),
+        sample_rate_hz: fs,
+        segment_length,
+        overlap,
+        segments,
+        covered_samples: (segments - 1) * (segment_length - overlap) + segment_length,
+        resolution_hz: psd.resolution_hz(),
+        max_frequency_hz: s.max_frequency_hz(),
+    };
+    let c = is_acceleration(unit).then(|| comfort(x, fs));
+    Ok(ChannelResult {
+        unit: unit.to_string(),
+        rms: rms(x),
+        max_abs: finite(max_abs(x)),
+        crest_factor: finite(crest_factor(x)),
+        weighted_rms: c.as_ref().and_then(|c| finite(c.weighted_rms)),
+        vdv: c.as_ref().and_then(|c| finite(c.vdv)),
+        mtvv: c.as_ref().and_then(|c| finite(c.mtvv)),
+        comfort: c.as_ref().map(|c| c.reaction.to_string()),
+        ride_band: ride_band(&psd, 0.0, s.kind != Kind::BlockTest),
+        psd: reported_psd(&psd, s.max_frequency_hz(), psd_settings),
+        peaks: peaks(&psd),
+        tones: None,
+    })
+}
+
+/// The spectral method: exact road-response PSD on the Welch grid, plus the tones.
+fn spectral_channels(
+    s: &Scenario,
+    p: &Parameters,
+    space: &StateSpace,
+    channels: &[usize],
+) -> BTreeMap<String, ChannelResult> {
+    let fs = s.sample_rate_hz;
+    let segment_length = s.segment_length();
+    let df = fs / segment_length as f64;
+    let frequency_hz: Vec<f64> = (0..=segment_length / 2).map(|k| k as f64 * df).collect();
+    let gq = grade_gq_n0(p.road_grade);
+    let density = road_response_psd(
+        space,
+        |n| road_psd(gq, n, p.road_n_min, p.road_n_max),
+        &frequency_hz,
+    );
+    let tones = tone_amplitudes(s, p, space);
+    let table = output_table();
+    let mut results = BTreeMap::new();
+    for (name, &c) in s.outputs.iter().zip(channels) {
+        let psd = Psd {
+            frequency_hz: frequency_hz.clone(),
+            density: density.row(c).iter().copied().collect(),
+            settings: WelchSettings {
+                sample_rate_hz: fs,
+                segment_length,
+                overlap: 0,
+            },
+        };
+        let unit = table[c].unit;
+        let mut variance: f64 = psd.density.iter().sum::<f64>() * df;
+        let mut weighted_variance: f64 = psd
+            .frequency_hz
+            .iter()
+            .zip(&psd.density)
+            .map(|(&f, &d)| wk_weighting(f).norm_sqr() * d)
+            .sum::<f64>()
+            * df;
+        let mut tone_list = Vec::new();
+        let mut band_tone_power = 0.0;
+        for tone in &tones {
+            let (f, amplitude) = (tone.frequency_hz, tone.amplitudes[c].norm());
+            let power = amplitude * amplitude / 2.0;
+            if (RIDE_BAND_HZ.0..=RIDE_BAND_HZ.1).contains(&f) {
+                band_tone_power += power;
+            }
+            variance += power;
+            weighted_variance += wk_weighting(f).norm_sqr() * power;
+            tone_list.push(Tone {
+                source: tone.source.clone(),
+                frequency_hz: f,
+                amplitude,
+                power,
+            });
+        }
+        let weighted_rms = is_acceleration(unit).then(|| weighted_variance.sqrt());
+        let settings = PsdSettings::Spectral {
+            sample_rate_hz: fs,
+            segment_length,
+            resolution_hz: df,
+            max_frequency_hz: s.max_frequency_hz(),
+        };
+        results.insert(
+            name.clone(),
+            ChannelResult {
+                unit: unit.to_string(),
+                rms: variance.sqrt(),
+                max_abs: None,
+                crest_factor: None,
+                weighted_rms,
+                vdv: None,
+                mtvv: None,
+                comfort: weighted_rms.map(|w| comfort_reaction(w).to_string()),
+                ride_band: ride_band(&psd, band_tone_power, true),
+                psd: reported_psd(&psd, s.max_frequency_hz(), settings),
+                peaks: peaks(&psd),
+                tones: Some(tone_list),
+            },
+        );
+    }
+    results
+}
+
+/// A built-in tone's steady state in every output.
+struct ToneAmplitudes {
+    /// `engine`, `motors`, or `engine+motors` when they share a frequency
+    source: String,
+    frequency_hz: f64,
+    /// complex amplitude of every output (the phasor of `sin`)
+    amplitudes: Vec<Complex64>,
+}
+
+/// Steady-state complex amplitudes of every output under the built-in tones that are on.
+/// Tones at one frequency add as phasors.
+fn tone_amplitudes(s: &Scenario, p: &Parameters, space: &StateSpace) -> Vec<ToneAmplitudes> {
+    let mut tones: Vec<ToneAmplitudes> = Vec::new();
+    let mut add = |source: &str, frequency_hz: f64, amplitudes: Vec<Complex64>| match tones
+        .iter_mut()
+        .find(|t| t.frequency_hz == frequency_hz)
+    {
+        Some(tone) => {
+            tone.source.push_str(&format!("+{source}"));
+            for (a, b) in tone.amplitudes.iter_mut().zip(amplitudes) {
+                *a += b;
+            }
+        }
+        None => tones.push(ToneAmplitudes {
+            source: source.to_string(),
+            frequency_hz,
+            amplitudes,
+        }),
+    };
+    // F sin(ωt + φ) is the phasor F e^{jφ} of sin.
+    if s.engine_on() && p.engine_frequency() > 0.0 {
+        let f = p.engine_frequency();
+        let phasor = Complex64::from_polar(p.engine_force, p.engine_phase);
+        let h = FrequencyResponse::new(space, f).force(ENGINE_FORCE);
+        add("engine", f, h.iter().map(|x| x * phasor).collect());
+    }
+    if s.motors_on() && p.motor_frequency() > 0.0 {
+        let f = p.motor_frequency();
+        let h = FrequencyResponse::new(space, f).motors(s.motors.phases);
+        add("motors", f, h.iter().map(|x| x * p.motor_force).collect());
+    }
+    tones
+}

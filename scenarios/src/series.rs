@@ -1,0 +1,132 @@
+//! Time series: the decimated histories of a run, returned as JSON arrays or CSV text, and
+//! read back as columns whichever format they were returned in.
+
+use crate::document::{Scenario, SeriesFormat, TimeSeriesRequest};
+use crate::result::{RunResult, ScenarioResult, TimeSeries};
+
+/// The decimated histories: every k-th sample from t = 0.
+pub(crate) fn time_series(
+    s: &Scenario,
+    request: &TimeSeriesRequest,
+    values: &[Vec<f64>],
+) -> TimeSeries {
+    let k = s.decimation(request);
+    let rate_hz = s.series_rate_hz(request);
+    let decimated: Vec<Vec<f64>> = values
+        .iter()
+        .map(|v| v.iter().step_by(k).copied().collect())
+        .collect();
+    let samples = decimated.first().map_or(0, Vec::len);
+    let (channels, csv) = match request.format {
+        SeriesFormat::Json => (
+            Some(s.outputs.iter().cloned().zip(decimated).collect()),
+            None,
+        ),
+        SeriesFormat::Csv => {
+            let names: Vec<&str> = s.outputs.iter().map(String::as_str).collect();
+            (None, Some(csv_text(rate_hz, &names, &decimated)))
+        }
+    };
+    TimeSeries {
+        format: request.format,
+        rate_hz,
+        decimation: k,
+        start_s: 0.0,
+        samples,
+        channels,
+        csv,
+    }
+}
+
+fn csv_text(rate_hz: f64, names: &[&str], columns: &[Vec<f64>]) -> String {
+    let mut text = format!("time_s,{}\n", names.join(","));
+    let rows = columns.first().map_or(0, Vec::len);
+    for i in 0..rows {
+        text.push_str(&format!("{}", i as f64 / rate_hz));
+        for c in columns {
+            text.push_str(&format!(",{}", c[i]));
+        }
+        text.push('\n');
+    }
+    text
+}
+
+/// A result's time series, read back from either format.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSeriesColumns {
+    /// Hz; sample i is at `i / rate_hz` from rest
+    pub rate_hz: f64,
+    /// (channel, values): in channel-name order for the JSON format, in the scenario's output
+    /// order for CSV
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+impl TimeSeriesColumns {
+    /// The values of one channel.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+}
+
+/// A run's time series (either format) as columns; `None` when it has none (or a CSV cell is
+/// not a number).
+pub fn time_series_columns(run: &RunResult) -> Option<TimeSeriesColumns> {
+    let ts = run.time_series.as_ref()?;
+    if let Some(channels) = &ts.channels {
+        return Some(TimeSeriesColumns {
+            rate_hz: ts.rate_hz,
+            columns: channels
+                .iter()
+                .map(|(n, v)| (n.clone(), v.clone()))
+                .collect(),
+        });
+    }
+    let mut lines = ts.csv.as_deref()?.lines();
+    let header: Vec<&str> = lines.next()?.split(',').skip(1).collect();
+    let mut columns: Vec<(String, Vec<f64>)> =
+        header.iter().map(|h| (h.to_string(), Vec::new())).collect();
+    for line in lines {
+        for (column, cell) in columns.iter_mut().zip(line.split(',').skip(1)) {
+            column.1.push(cell.parse().ok()?);
+        }
+    }
+    Some(TimeSeriesColumns {
+        rate_hz: ts.rate_hz,
+        columns,
+    })
+}
+
+/// A result's time series as CSV (`time_s,<channels>`), whichever format it was returned in;
+/// a `compare` result gives both sides, as `coupled.<channel>` and `road_only.<channel>`.
+/// `None` when the result has none.
+pub fn time_series_csv(result: &ScenarioResult) -> Option<String> {
+    match result {
+        ScenarioResult::Compare(c) => {
+            let mut names = Vec::new();
+            let mut values = Vec::new();
+            let mut rate_hz = None;
+            for (side, run) in [("coupled", &c.coupled), ("road_only", &c.road_only)] {
+                let series = time_series_columns(run)?;
+                rate_hz = Some(series.rate_hz);
+                for (name, column) in series.columns {
+                    names.push(format!("{side}.{name}"));
+                    values.push(column);
+                }
+            }
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            Some(csv_text(rate_hz?, &names, &values))
+        }
+        ScenarioResult::Run(run) => {
+            if let Some(csv) = run.time_series.as_ref().and_then(|t| t.csv.as_ref()) {
+                return Some(csv.clone());
+            }
+            let series = time_series_columns(run)?;
+            let (names, values): (Vec<String>, Vec<Vec<f64>>) = series.columns.into_iter().unzip();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            Some(csv_text(series.rate_hz, &names, &values))
+        }
+    }
+}
