@@ -1,1 +1,7 @@
-//! placeholder
+//! agrivib's report crate: deterministic SVG charts ([`chart`]), the plots of a result's
+//! channels ([`plot`]) and the paper report ([`paper`]), all read from the typed results of
+//! `agrivib-scenarios`.
+
+pub mod chart;
+pub mod paper;
+pub mod plot;
