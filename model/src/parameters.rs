@@ -9,6 +9,7 @@ use std::fmt;
 
 /// How a parameter is typed at the boundaries (FMI type, JSON type).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ParameterKind {
     Real,
@@ -20,6 +21,7 @@ pub enum ParameterKind {
 
 /// The rule a single value must obey (rules between parameters are in [`Parameters::validate`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// finite and > 0 (masses, inertias, lengths, stiffnesses)
@@ -43,6 +45,7 @@ pub const MAX_SEED: f64 = 2_147_483_647.0;
 
 /// One row of the parameter table.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ParameterInfo {
     pub name: &'static str,
     pub kind: ParameterKind,

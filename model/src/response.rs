@@ -29,6 +29,7 @@ pub fn natural_frequencies(v: &Vehicle) -> [f64; DOF_COUNT] {
 
 /// A mode of the damped system: a pair of complex eigenvalues of A (or a real one).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Mode {
     /// |λ| / 2π, Hz
     pub natural_frequency_hz: f64,

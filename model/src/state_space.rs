@@ -57,6 +57,7 @@ pub fn input_names() -> Vec<(String, String, &'static str)> {
 
 /// What an output is physically, so that importers can declare its dependencies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum OutputKind {
     /// a displacement: a state
@@ -70,6 +71,7 @@ pub enum OutputKind {
 
 /// One reported output.
 #[derive(Debug, Clone, serde::Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct OutputInfo {
     pub name: String,
     pub description: String,

@@ -1,135 +1,118 @@
-//! The command line: `agrivib run` (one scenario, results JSON on stdout) and
-//! `agrivib scenarios` (the presets). `agrivib serve` is the HTTP service's (see `main.rs`).
+//! The command line (clap): `agrivib serve`, `agrivib run`, `agrivib scenarios`,
+//! `agrivib paper`.
 //!
-//! Exit status: 0 done; 2 a mistake in the command or the scenario (the message on stderr names
-//! the field and the value); 1 the run failed or the output could not be written.
+//! Exit status: 0 done; 2 a mistake in the command line or in the scenario (the message on
+//! stderr names the field and the value); 1 the run failed or the output could not be written.
 
-use crate::scenario::{self, merge_patch, parse_json, FieldError};
-use serde_json::Value;
-use std::path::Path;
+use crate::serve::{serve, ServeOptions};
+use agrivib_scenarios::{
+    merge_patch, parse_json, preset_names, request::preset_scenario, run, FieldError,
+    ScenarioRequest, ScenarioResult,
+};
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
-pub const USAGE: &str = "\
-usage:
-  agrivib run FILE [--overrides JSON] [--output OUT] [--plots DIR]
-  agrivib run --preset NAME [--overrides JSON] [--output OUT] [--plots DIR]
-  agrivib scenarios
-  agrivib serve ...
+/// Ride vibration of a six-wheel electric-drive agricultural vehicle (11-DOF model): a
+/// scenario server and its command line.
+#[derive(Debug, Parser)]
+#[command(name = "agrivib", version, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
 
-run       runs a scenario and prints its results JSON on stdout (or writes it to OUT).
-          FILE holds a scenario, or {\"preset\": NAME, \"overrides\": {...}}; - reads stdin.
-          --overrides merges a JSON merge patch into the scenario, e.g. '{\"duration_s\": 5}'.
-          --plots writes DIR/<channel>.svg (time history and PSD) for each output.
-scenarios lists the presets (scenarios/*.json, built into the binary).";
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve the scenario API over HTTP (jobs stored in DIR/agrivib.sqlite3); prints
+    /// `listening on http://ADDR` on stdout once it listens
+    Serve(ServeOptions),
+    /// Run one scenario and print its results JSON on stdout
+    Run(RunOptions),
+    /// List the presets (built into the binary from scenarios/presets/)
+    Scenarios,
+    /// Write the paper report (report.md, its SVG figures, timings.txt) into DIR
+    Paper {
+        /// The directory to write (its report.md, timings.txt and SVGs are replaced)
+        dir: PathBuf,
+    },
+}
+
+/// The options of `agrivib run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunOptions {
+    /// A scenario file, or `{"preset": NAME, "overrides": {...}}`; `-` reads stdin
+    #[arg(required_unless_present = "preset", conflicts_with = "preset")]
+    pub file: Option<String>,
+    /// Run a preset by name instead of a file
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// A JSON merge patch applied to the scenario, e.g. '{"duration_s": 5}'
+    #[arg(long, value_name = "JSON")]
+    pub overrides: Option<String>,
+    /// Write the results JSON to OUT instead of stdout
+    #[arg(long, short, value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// Write DIR/<channel>.svg (time history and PSD) for each output
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
+}
 
 /// A failure and its exit status.
 struct Failure {
     status: u8,
-    message: String,
+    error: anyhow::Error,
 }
 
-fn usage_error(message: impl Into<String>) -> Failure {
-    Failure {
-        status: 2,
-        message: format!("{}\n{USAGE}", message.into()),
+impl From<anyhow::Error> for Failure {
+    fn from(error: anyhow::Error) -> Failure {
+        Failure { status: 1, error }
     }
 }
 
 fn input_error(source: &str, e: FieldError) -> Failure {
     Failure {
         status: 2,
-        message: format!("{source}: {e}"),
+        error: anyhow::anyhow!("{source}: {e}"),
     }
 }
 
-fn run_failure(message: impl Into<String>) -> Failure {
-    Failure {
-        status: 1,
-        message: message.into(),
-    }
-}
-
-/// Runs a command (the arguments after the program name) and returns its exit status.
-pub fn main(args: &[String]) -> ExitCode {
-    let outcome = match args.first().map(String::as_str) {
-        Some("run") => run_command(&args[1..]),
-        Some("scenarios") if args.len() == 1 => {
-            list_scenarios();
+/// Parses the command line and runs the command; clap prints usage errors itself (exit 2)
+/// and `--help` / `--version` (exit 0).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Serve(options) => serve(options).map_err(Failure::from),
+        Command::Run(options) => run_command(&options),
+        Command::Scenarios => {
+            list_presets();
             Ok(())
         }
-        Some("help" | "--help" | "-h") => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        Some(other) => Err(usage_error(format!(
-            "unknown command or arguments: {other}"
-        ))),
-        None => Err(usage_error("no command given")),
+        Command::Paper { dir } => paper(&dir).map_err(Failure::from),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("agrivib: {}", f.message);
+            eprintln!("agrivib: {:#}", f.error);
             ExitCode::from(f.status)
         }
     }
 }
 
-fn list_scenarios() {
-    for name in scenario::preset_names() {
-        let doc = scenario::preset_document(name).unwrap_or_default();
-        let description = doc["description"].as_str().unwrap_or("");
+fn list_presets() {
+    for name in preset_names() {
+        let description = preset_scenario(name)
+            .and_then(|s| s.description)
+            .unwrap_or_default();
         println!("{name}\n    {description}");
     }
 }
 
-struct RunArgs {
-    file: Option<String>,
-    preset: Option<String>,
-    overrides: Option<String>,
-    output: Option<String>,
-    plots: Option<String>,
-}
-
-fn parse_run_args(args: &[String]) -> Result<RunArgs, Failure> {
-    let mut parsed = RunArgs {
-        file: None,
-        preset: None,
-        overrides: None,
-        output: None,
-        plots: None,
-    };
-    let mut i = 0;
-    while i < args.len() {
-        let arg = args[i].as_str();
-        let mut value = || {
-            i += 1;
-            args.get(i)
-                .cloned()
-                .ok_or_else(|| usage_error(format!("{arg} needs a value")))
-        };
-        match arg {
-            "--preset" => parsed.preset = Some(value()?),
-            "--overrides" => parsed.overrides = Some(value()?),
-            "--output" | "-o" => parsed.output = Some(value()?),
-            "--plots" => parsed.plots = Some(value()?),
-            _ if arg.starts_with("--") => return Err(usage_error(format!("unknown option {arg}"))),
-            _ if parsed.file.is_none() => parsed.file = Some(arg.to_string()),
-            _ => return Err(usage_error(format!("more than one FILE: {arg}"))),
-        }
-        i += 1;
-    }
-    if parsed.file.is_some() == parsed.preset.is_some() {
-        return Err(usage_error(
-            "run needs a FILE or --preset NAME (one of them)",
-        ));
-    }
-    Ok(parsed)
-}
-
-fn run_command(args: &[String]) -> Result<(), Failure> {
-    let args = parse_run_args(args)?;
-    let (source, mut doc) = match (&args.file, &args.preset) {
+/// The scenario document a `run` asks for (not yet validated), and where it came from.
+fn requested_document(args: &RunOptions) -> Result<(String, serde_json::Value), Failure> {
+    let (source, doc) = match (&args.file, &args.preset) {
         (Some(file), _) => {
             let text = if file == "-" {
                 std::io::read_to_string(std::io::stdin())
@@ -138,19 +121,17 @@ fn run_command(args: &[String]) -> Result<(), Failure> {
             }
             .map_err(|e| Failure {
                 status: 2,
-                message: format!("{file}: cannot read: {e}"),
+                error: anyhow::anyhow!("{file}: cannot read: {e}"),
             })?;
-            (
-                file.clone(),
-                parse_json(&text).map_err(|e| input_error(file, e))?,
-            )
+            let doc = parse_json(&text).map_err(|e| input_error(file, e))?;
+            (file.clone(), doc)
         }
-        (None, Some(name)) => (
-            format!("preset {name}"),
-            serde_json::json!({ "preset": name }),
-        ),
-        (None, None) => unreachable!("checked by parse_run_args"),
+        (None, Some(name)) => (format!("preset {name}"), serde_json::json!({ "preset": name })),
+        (None, None) => unreachable!("clap requires a FILE or --preset"),
     };
+    // The full document (a preset's with its own overrides), so that `null` in --overrides
+    // removes a member of it.
+    let mut doc = ScenarioRequest::scenario_document(&doc).map_err(|e| input_error(&source, e))?;
     if let Some(text) = &args.overrides {
         let patch = parse_json(text).map_err(|e| input_error("--overrides", e))?;
         if !patch.is_object() {
@@ -159,35 +140,84 @@ fn run_command(args: &[String]) -> Result<(), Failure> {
                 FieldError::new("overrides", patch, "must be a JSON object"),
             ));
         }
-        // Onto the full document (a preset's with its own overrides), so `null` removes.
-        doc = scenario::scenario_document(&doc).map_err(|e| input_error(&source, e))?;
         merge_patch(&mut doc, &patch);
     }
-    let s = scenario::parse_scenario_or_preset(&doc).map_err(|e| input_error(&source, e))?;
-    let result =
-        scenario::run(&s, &mut |_| true).map_err(|e| run_failure(format!("{source}: {e}")))?;
-    if let Some(dir) = &args.plots {
-        write_plots(&result, &s.outputs, Path::new(dir))?;
-    }
-    let text = serde_json::to_string(&result).map_err(|e| run_failure(e.to_string()))?;
-    match &args.output {
-        Some(out) => std::fs::write(out, text + "\n")
-            .map_err(|e| run_failure(format!("{out}: cannot write: {e}"))),
-        None => {
-            println!("{text}");
-            Ok(())
-        }
-    }
+    Ok((source, doc))
 }
 
-fn write_plots(result: &Value, outputs: &[String], dir: &Path) -> Result<(), Failure> {
-    std::fs::create_dir_all(dir).map_err(|e| run_failure(format!("{}: {e}", dir.display())))?;
+fn run_command(args: &RunOptions) -> Result<(), Failure> {
+    let (source, doc) = requested_document(args)?;
+    let s = agrivib_scenarios::Scenario::from_value(&doc).map_err(|e| input_error(&source, e))?;
+    let result = run(&s, &mut |_| true).with_context(|| source.clone())?;
+    if let Some(dir) = &args.plots {
+        write_plots(&result, &s.outputs, dir)?;
+    }
+    let text = serde_json::to_string(&result).context("serialise the result")?;
+    match &args.output {
+        Some(out) => std::fs::write(out, text + "\n")
+            .with_context(|| format!("{}: cannot write", out.display()))?,
+        None => println!("{text}"),
+    }
+    Ok(())
+}
+
+fn write_plots(result: &ScenarioResult, outputs: &[String], dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
     for channel in outputs {
-        if let Some(svg) = crate::plot::channel_svg(result, channel) {
+        if let Some(svg) = agrivib_report::plot::channel_svg(result, channel) {
             let path = dir.join(format!("{channel}.svg"));
-            std::fs::write(&path, svg)
-                .map_err(|e| run_failure(format!("{}: {e}", path.display())))?;
+            std::fs::write(&path, svg).with_context(|| path.display().to_string())?;
         }
     }
     Ok(())
+}
+
+fn paper(dir: &Path) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let report = agrivib_report::paper::generate().context("paper")?;
+    report.write(dir).context("paper")?;
+    eprintln!(
+        "agrivib paper: wrote {} in {:.1} s",
+        dir.join("report.md").display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_parser_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn serve_options_parse_and_refuse_nonsense() {
+        let parse = |s: &str| Cli::try_parse_from(format!("agrivib serve {s}").split_whitespace());
+        let Command::Serve(o) = parse("--addr 127.0.0.1:0 --workers=3 --queue-capacity 5 --job-timeout-s 9")
+            .unwrap()
+            .command
+        else {
+            panic!("serve")
+        };
+        assert_eq!(o.addr.port(), 0);
+        let q = o.queue();
+        assert_eq!((q.workers, q.capacity), (3, 5));
+        assert_eq!(q.job_time_limit, std::time::Duration::from_secs(9));
+        for bad in ["--workers 0", "--addr nowhere", "--bogus 1", "--token", "--retention-h -1"] {
+            let e = parse(bad).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{bad}");
+        }
+    }
+
+    #[test]
+    fn run_needs_a_file_or_a_preset_not_both() {
+        let parse = |s: &str| Cli::try_parse_from(format!("agrivib run {s}").split_whitespace());
+        assert!(parse("").is_err());
+        assert!(parse("a.json --preset x").is_err());
+        assert!(parse("a.json").is_ok() && parse("--preset x").is_ok());
+    }
 }

@@ -1,18 +1,14 @@
-//! agrivib's scenario engine, CLI and HTTP service, over the model crate (`agrivib-model`).
+//! agrivib's binary crate: the HTTP service, the job store and queue, and the command line,
+//! over the scenario engine (`agrivib-scenarios`) and the report (`agrivib-report`).
 //!
-//! - [`scenario`]: scenario documents, presets, batches, the run and its results JSON.
-//! - [`plot`]: SVG plots of a result's channels.
-//! - [`cli`]: the `agrivib run` and `agrivib scenarios` commands.
+//! - [`cli`]: `agrivib serve | run | scenarios | paper` (clap).
+//! - [`serve`]: the service's options and life.
+//! - [`http`]: routes, problem documents, authentication, OpenAPI.
+//! - [`queue`]: the bounded queue and its worker threads.
+//! - [`store`]: the SQLite job store.
 
 pub mod cli;
-pub mod plot;
-pub mod scenario;
-
-// The HTTP service (`agrivib serve`): router and problem+json, the SQLite job store, the job
-// queue and its workers, the OpenAPI document.
-pub mod chart;
 pub mod http;
-pub mod openapi;
-pub mod paper;
 pub mod queue;
+pub mod serve;
 pub mod store;

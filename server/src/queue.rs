@@ -8,7 +8,7 @@
 //! if the store moves it from accepted to running, and a cancelled job's late result is
 //! refused by the store.
 
-use crate::scenario::{parse_scenario, run, RunError, Scenario};
+use agrivib_scenarios::{run, RunError, Scenario};
 use crate::store::{Status, Store};
 use std::collections::{HashMap, VecDeque};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -84,7 +84,9 @@ pub struct QueueFull {
 }
 
 /// Counts for `/healthz`.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct QueueSnapshot {
     pub waiting: usize,
     pub running: usize,
@@ -384,7 +386,7 @@ impl Queue {
             .ok_or("the job's scenario is missing from the store")?;
         let document: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| format!("the stored scenario is not JSON: {e}"))?;
-        parse_scenario(&document)
+        Scenario::from_value(&document)
             .map_err(|e| format!("the stored scenario is no longer valid: {e}"))
     }
 

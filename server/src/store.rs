@@ -57,7 +57,9 @@ pub fn now_ms() -> i64 {
 }
 
 /// The OGC API – Processes status of a job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
     Accepted,

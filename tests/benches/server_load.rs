@@ -40,11 +40,11 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
 }
 
 fn main() {
-    let scenario = agrivib::scenario::parse_scenario_or_preset(&job()).expect("the preset parses");
+    let scenario = agrivib_scenarios::ScenarioRequest::scenario_from(&job()).expect("the preset parses");
     let mut alone: Vec<Duration> = (0..ALONE_RUNS)
         .map(|_| {
             let started = Instant::now();
-            agrivib::scenario::run(&scenario, &mut |_| true).expect("the preset runs");
+            agrivib_scenarios::run(&scenario, &mut |_| true).expect("the preset runs");
             started.elapsed()
         })
         .collect();

@@ -329,7 +329,7 @@ fn bad_files_exit_2_naming_the_field_and_the_value() {
                 r#"{"kind": "random_road", "speed_kmh": 20, "parameters": {"speed": 5}}"#,
             ),
         ]),
-        &["`parameters.speed` = 5", "given twice"],
+        &["`parameters.speed` = 5", "`speed_kmh`"],
     );
     refused(
         &agrivib(&[
@@ -367,16 +367,33 @@ fn bad_files_exit_2_naming_the_field_and_the_value() {
 
 #[test]
 fn bad_commands_exit_2_with_the_usage() {
-    refused(&agrivib(&[]), &["usage"]);
-    refused(&agrivib(&["fly"]), &["fly", "usage"]);
-    refused(&agrivib(&["run"]), &["FILE or --preset"]);
+    refused(&agrivib(&[]), &["Usage: agrivib <COMMAND>"]);
+    refused(&agrivib(&["fly"]), &["'fly'", "Usage"]);
+    refused(&agrivib(&["run"]), &["<FILE>", "--preset"]);
     refused(
         &agrivib(&["run", "a.json", "--preset", "x"]),
-        &["one of them"],
+        &["cannot be used with"],
     );
-    refused(
-        &agrivib(&["run", "a.json", "--colour"]),
-        &["unknown option --colour"],
+    refused(&agrivib(&["run", "a.json", "--colour"]), &["'--colour'"]);
+    refused(&agrivib(&["run", "--output"]), &["'--output <OUT>'"]);
+    refused(&agrivib(&["serve", "--workers", "0"]), &["--workers"]);
+    for args in [&[][..], &["fly"], &["run"], &["serve", "--workers", "0"]] {
+        let message = stderr(&agrivib(args));
+        assert!(message.ends_with('\n'), "{args:?}: a trailing newline: {message:?}");
+    }
+}
+
+#[test]
+fn every_subcommand_has_help_and_the_binary_a_version() {
+    for command in ["serve", "run", "scenarios", "paper"] {
+        let o = agrivib(&[command, "--help"]);
+        assert!(o.status.success(), "{command} --help: {}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(text.contains(&format!("Usage: agrivib {command}")), "{text}");
+    }
+    let o = agrivib(&["--version"]);
+    assert_eq!(
+        String::from_utf8(o.stdout).unwrap().trim(),
+        format!("agrivib {}", env!("CARGO_PKG_VERSION"))
     );
-    refused(&agrivib(&["run", "--output"]), &["--output needs a value"]);
 }

@@ -1,0 +1,515 @@
+//! The job routes: submit one scenario or a batch, list, follow, cancel, and read a
+//! successful job's result, plots and time series.
+
+use super::body::{fingerprint, idempotency_key, json_body, new_id};
+use super::documents::{job_path, status_info, BatchAccepted, JobList, Link};
+use super::limits::{DEFAULT_PAGE_LIMIT, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S, PROCESS_ID};
+use super::problem::Problem;
+use super::{blocking, json_response, App};
+use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
+use agrivib_scenarios::{
+    time_series_csv, BatchRequest, FieldError, Scenario, ScenarioRequest, ScenarioResult,
+};
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
+use axum::extract::{Path, Query, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use serde_json::Value;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
+
+/// Runs a scenario-module parser, turning a panic into a 500 rather than a dropped connection.
+fn parse_guarded<T>(parse: impl FnOnce() -> Result<T, FieldError>) -> Result<T, Problem> {
+    match catch_unwind(AssertUnwindSafe(parse)) {
+        Ok(result) => result.map_err(Problem::from),
+        Err(_) => Err(Problem::internal(
+            "the scenario parser panicked on this document",
+        )),
+    }
+}
+
+/// A job's body: a scenario document, or `{"preset": NAME, "overrides": {...}}`.
+fn scenario_of(document: &Value) -> Result<Scenario, Problem> {
+    parse_guarded(|| ScenarioRequest::scenario_from(document))
+}
+
+/// What a submission made (or found, for a replayed idempotency key).
+struct Submitted {
+    jobs: Vec<JobRecord>,
+    batch_id: Option<String>,
+    replayed: bool,
+}
+
+/// Stores the jobs and queues them, all or none: replay for a known key and body, 422 for a
+/// known key with another body, 503 when the queue has no room for all of them.
+fn submit(
+    app: &App,
+    scenarios: Vec<Scenario>,
+    batch: bool,
+    key: Option<(String, String)>,
+) -> Result<Submitted, Problem> {
+    let key_conflict = |key: &str| {
+        Problem::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "idempotency-key-reused",
+            "Idempotency key reused",
+            "this Idempotency-Key was used with another request body",
+        )
+        .field("Idempotency-Key", key)
+    };
+    let replay = |jobs: Vec<JobRecord>| Submitted {
+        batch_id: if batch {
+            jobs.first().and_then(|j| j.batch_id.clone())
+        } else {
+            None
+        },
+        jobs,
+        replayed: true,
+    };
+    let idempotency = key
+        .as_ref()
+        .map(|(key, fingerprint)| IdempotencyKey { key, fingerprint });
+    if let Some(key) = idempotency {
+        match app.store.key_target(key)? {
+            KeyTarget::Free => {}
+            KeyTarget::Replay(jobs) => return Ok(replay(jobs)),
+            KeyTarget::Conflict => return Err(key_conflict(key.key)),
+        }
+    }
+    let reservation = app.queue.try_reserve(scenarios.len()).map_err(|full| {
+        Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "queue-full",
+            "Queue full",
+            format!(
+                "the queue holds {} waiting jobs at most and has no room for {}; try again later",
+                app.queue.settings().capacity,
+                scenarios.len()
+            ),
+        )
+        .retry_after(full.retry_after_s)
+    })?;
+    let batch_id = batch.then(new_id);
+    let mut new_jobs = Vec::with_capacity(scenarios.len());
+    for scenario in &scenarios {
+        let document = serde_json::to_string(scenario)
+            .map_err(|e| Problem::internal(format!("the scenario does not serialise: {e}")))?;
+        new_jobs.push(NewJob {
+            id: new_id(),
+            process_id: PROCESS_ID.to_string(),
+            scenario: document,
+        });
+    }
+    match app
+        .store
+        .insert_jobs(&new_jobs, batch_id.as_deref(), idempotency)?
+    {
+        KeyTarget::Free => {}
+        KeyTarget::Replay(jobs) => return Ok(replay(jobs)),
+        KeyTarget::Conflict => return Err(key_conflict(idempotency.map_or("", |k| k.key))),
+    }
+    let ids: Vec<String> = new_jobs.into_iter().map(|j| j.id).collect();
+    reservation.commit(
+        ids.iter()
+            .cloned()
+            .zip(scenarios.into_iter().map(Arc::new))
+            .collect(),
+    );
+    let mut jobs = Vec::with_capacity(ids.len());
+    for id in &ids {
+        jobs.extend(app.store.job(id)?);
+    }
+    Ok(Submitted {
+        jobs,
+        batch_id,
+        replayed: false,
+    })
+}
+
+/// A status document, with `Retry-After` while the job is not finished.
+fn status_response(status: StatusCode, job: &JobRecord) -> Response {
+    let mut response = json_response(status, &status_info(job));
+    if !job.status.is_finished() {
+        response
+            .headers_mut()
+            .insert(header::RETRY_AFTER, HeaderValue::from(POLL_RETRY_AFTER_S));
+    }
+    response
+}
+
+fn replay_header(response: &mut Response, replayed: bool) {
+    if replayed {
+        response
+            .headers_mut()
+            .insert("idempotent-replayed", HeaderValue::from_static("true"));
+    }
+}
+
+/// `POST /v1/jobs`: one scenario → 202 with `Location: /v1/jobs/{id}`.
+pub async fn submit_job(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, Problem> {
+    let key = idempotency_key(&headers)?;
+    let document = json_body(&headers, body)?;
+    let scenario = scenario_of(&document)?;
+    let key = key.map(|k| (k, fingerprint("/v1/jobs", &document)));
+    let submitted = blocking(move || submit(&app, vec![scenario], false, key)).await?;
+    let job = submitted
+        .jobs
+        .first()
+        .ok_or_else(|| Problem::internal("the submitted job is missing from the store"))?;
+    accepted(
+        status_response(StatusCode::ACCEPTED, job),
+        &job_path(&job.id),
+        submitted.replayed,
+    )
+}
+
+/// A `202 Accepted` with where to follow the work (`Location`), when to look (`Retry-After`)
+/// and whether it replays an earlier request with the same `Idempotency-Key`.
+fn accepted(mut response: Response, location: &str, replayed: bool) -> Result<Response, Problem> {
+    let location = HeaderValue::from_str(location).map_err(|e| Problem::internal(e.to_string()))?;
+    response.headers_mut().insert(header::LOCATION, location);
+    response
+        .headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from(POLL_RETRY_AFTER_S));
+    replay_header(&mut response, replayed);
+    Ok(response)
+}
+
+/// `POST /v1/batches`: many scenarios, or one over a list of values → 202 with every job.
+pub async fn submit_batch(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, Problem> {
+    let key = idempotency_key(&headers)?;
+    let document = json_body(&headers, body)?;
+    let scenarios = parse_guarded(|| BatchRequest::scenarios_from(&document))?;
+    let capacity = app.queue.settings().capacity;
+    let count_field = if document.get("scenarios").is_some() {
+        "scenarios"
+    } else {
+        "sweep.values"
+    };
+    if scenarios.is_empty() || scenarios.len() > capacity {
+        return Err(Problem::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-field",
+            "Invalid field",
+            format!(
+                "a batch makes 1 to {capacity} jobs (the queue capacity); this one makes {}",
+                scenarios.len()
+            ),
+        )
+        .field(count_field, scenarios.len()));
+    }
+    let key = key.map(|k| (k, fingerprint("/v1/batches", &document)));
+    let submitted = blocking(move || submit(&app, scenarios, true, key)).await?;
+    let batch_id = submitted.batch_id.unwrap_or_default();
+    let monitor = format!("/v1/jobs?batch={batch_id}");
+    let body = BatchAccepted {
+        batch_id,
+        number_of_jobs: submitted.jobs.len(),
+        jobs: submitted.jobs.iter().map(status_info).collect(),
+        links: vec![Link::new(
+            monitor.clone(),
+            "monitor",
+            "application/json",
+            "the batch's jobs",
+        )],
+    };
+    accepted(
+        json_response(StatusCode::ACCEPTED, &body),
+        &monitor,
+        submitted.replayed,
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// jobs
+
+/// `GET /v1/jobs?status=…&batch=…&limit=…&offset=…`
+pub async fn list_jobs(
+    State(app): State<Arc<App>>,
+    query: Result<Query<Vec<(String, String)>>, QueryRejection>,
+) -> Result<Response, Problem> {
+    let Query(pairs) = query?;
+    let mut filter = ListFilter {
+        limit: DEFAULT_PAGE_LIMIT,
+        ..ListFilter::default()
+    };
+    for (name, value) in &pairs {
+        match name.as_str() {
+            "status" => {
+                for part in value.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+                    let status = Status::parse(part).ok_or_else(|| {
+                        Problem::invalid_query(
+                            "status",
+                            part,
+                            "one of accepted, running, successful, failed, dismissed",
+                        )
+                    })?;
+                    if !filter.statuses.contains(&status) {
+                        filter.statuses.push(status);
+                    }
+                }
+            }
+            "batch" => filter.batch_id = Some(value.clone()),
+            "limit" => {
+                filter.limit = value
+                    .parse()
+                    .ok()
+                    .filter(|l| (1..=MAX_PAGE_LIMIT).contains(l))
+                    .ok_or_else(|| {
+                        Problem::invalid_query(
+                            "limit",
+                            value,
+                            &format!("a whole number in 1..={MAX_PAGE_LIMIT}"),
+                        )
+                    })?;
+            }
+            "offset" => {
+                filter.offset = value
+                    .parse()
+                    .ok()
+                    .filter(|o| *o <= i64::MAX as u64)
+                    .ok_or_else(|| Problem::invalid_query("offset", value, "a whole number ≥ 0"))?;
+            }
+            other => {
+                return Err(Problem::invalid_query(
+                    other,
+                    value,
+                    "unknown query parameter; known: status, batch, limit, offset",
+                ))
+            }
+        }
+    }
+    let page_filter = filter.clone();
+    let (jobs, total) = blocking(move || Ok(app.store.list(&page_filter)?)).await?;
+    let page_link = |offset: u64, rel: &str| -> Link {
+        let mut query = format!("limit={}&offset={offset}", filter.limit);
+        if !filter.statuses.is_empty() {
+            let statuses: Vec<&str> = filter.statuses.iter().map(|s| s.as_str()).collect();
+            query.push_str(&format!("&status={}", statuses.join(",")));
+        }
+        if let Some(batch) = &filter.batch_id {
+            query.push_str(&format!("&batch={}", percent_encode(batch)));
+        }
+        Link::new(format!("/v1/jobs?{query}"), rel, "application/json", rel)
+    };
+    let mut links = vec![page_link(filter.offset, "self")];
+    let returned = jobs.len() as u64;
+    if filter.offset.saturating_add(returned) < total {
+        links.push(page_link(filter.offset + returned, "next"));
+    }
+    if filter.offset > 0 {
+        links.push(page_link(
+            filter.offset.saturating_sub(u64::from(filter.limit)),
+            "prev",
+        ));
+    }
+    Ok(json_response(
+        StatusCode::OK,
+        &JobList {
+            jobs: jobs.iter().map(status_info).collect(),
+            number_matched: total,
+            number_returned: returned,
+            links,
+        },
+    ))
+}
+
+
+fn percent_encode(text: &str) -> String {
+    text.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                (b as char).to_string()
+            }
+            _ => format!("%{b:02X}"),
+        })
+        .collect()
+}
+
+async fn load_job(app: &Arc<App>, id: &str) -> Result<JobRecord, Problem> {
+    let (app, key) = (Arc::clone(app), id.to_string());
+    blocking(move || {
+        app.store
+            .job(&key)?
+            .ok_or_else(|| Problem::no_such_job(&key))
+    })
+    .await
+}
+
+/// `GET /v1/jobs/{id}`
+pub async fn job_status(
+    State(app): State<Arc<App>>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<Response, Problem> {
+    let Path(id) = id?;
+    let job = load_job(&app, &id).await?;
+    Ok(status_response(StatusCode::OK, &job))
+}
+
+/// `DELETE /v1/jobs/{id}`: a queued job is dismissed at once, a running one is stopped; a
+/// finished job is deleted with its results. Answers the status document (dismissed).
+pub async fn dismiss_job(
+    State(app): State<Arc<App>>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<Response, Problem> {
+    let Path(id) = id?;
+    let job = blocking(move || {
+        let before = app
+            .store
+            .dismiss(&id)?
+            .ok_or_else(|| Problem::no_such_job(&id))?;
+        if before.is_finished() {
+            let mut job = app
+                .store
+                .job(&id)?
+                .ok_or_else(|| Problem::no_such_job(&id))?;
+            app.store.delete(&id)?;
+            job.status = Status::Dismissed;
+            job.message = "the job and its results are deleted".into();
+            return Ok(job);
+        }
+        app.queue.cancel(&id, before);
+        app.store.job(&id)?.ok_or_else(|| Problem::no_such_job(&id))
+    })
+    .await?;
+    Ok(status_response(StatusCode::OK, &job))
+}
+
+/// Why a job has no result yet (404 `result-not-ready`, with `Retry-After`) or never will.
+fn no_result(job: &JobRecord) -> Problem {
+    match job.status {
+        Status::Accepted | Status::Running => Problem::new(
+            StatusCode::NOT_FOUND,
+            "result-not-ready",
+            "Result not ready",
+            format!(
+                "job {} is {} ({} %)",
+                job.id,
+                job.status.as_str(),
+                job.progress
+            ),
+        )
+        .field("jobID", job.id.as_str())
+        .retry_after(POLL_RETRY_AFTER_S),
+        _ => Problem::new(
+            StatusCode::NOT_FOUND,
+            "no-result",
+            "No result",
+            format!("job {} is {}: {}", job.id, job.status.as_str(), job.message),
+        )
+        .field("jobID", job.id.as_str()),
+    }
+}
+
+/// The stored result of a successful job, or why there is none.
+async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
+    let (app, id) = (Arc::clone(app), id.to_string());
+    blocking(move || {
+        let job = app
+            .store
+            .job(&id)?
+            .ok_or_else(|| Problem::no_such_job(&id))?;
+        if job.status != Status::Successful {
+            return Err(no_result(&job));
+        }
+        app.store.result(&id)?.ok_or_else(|| no_result(&job))
+    })
+    .await
+}
+
+/// Something drawn from a successful job's stored result (a plot, the CSV), off the runtime.
+async fn render_result<T: Send + 'static>(
+    app: &Arc<App>,
+    id: &str,
+    render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
+) -> Result<T, Problem> {
+    let body = load_result(app, id).await?;
+    blocking(move || {
+        let result: ScenarioResult = serde_json::from_str(&body)
+            .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
+        render(&result)
+    })
+    .await
+}
+
+/// `GET /v1/jobs/{id}/results`: the result JSON, as `agrivib run` prints it.
+pub async fn job_results(
+    State(app): State<Arc<App>>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<Response, Problem> {
+    let Path(id) = id?;
+    let body = load_result(&app, &id).await?;
+    Ok((
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, "application/json")],
+        body,
+    )
+        .into_response())
+}
+
+/// `GET /v1/jobs/{id}/timeseries.csv`: the result's time series as CSV, when the scenario
+/// asked for one (`time_series`).
+pub async fn job_time_series_csv(
+    State(app): State<Arc<App>>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<Response, Problem> {
+    let Path(id) = id?;
+    let csv = render_result(&app, &id, |result| {
+        time_series_csv(result).ok_or_else(|| {
+            Problem::new(
+                StatusCode::NOT_FOUND,
+                "no-time-series",
+                "No time series",
+                "the scenario did not ask for one: add \"time_series\": {\"rate_hz\": ...} to it",
+            )
+            .field("time_series", Value::Null)
+        })
+    })
+    .await?;
+    Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/csv")], csv).into_response())
+}
+
+/// `GET /v1/jobs/{id}/plots/{channel}.svg`: the channel's time history and PSD.
+pub async fn job_plot(
+    State(app): State<Arc<App>>,
+    path: Result<Path<(String, String)>, PathRejection>,
+) -> Result<Response, Problem> {
+    let Path((id, file)) = path?;
+    let Some(channel) = file.strip_suffix(".svg").map(str::to_string) else {
+        return Err(Problem::new(
+            StatusCode::NOT_FOUND,
+            "no-such-plot",
+            "No such plot",
+            "plots are served as {channel}.svg",
+        )
+        .field("channel", file));
+    };
+    let svg = render_result(&app, &id, move |result| {
+        agrivib_report::plot::channel_svg(result, &channel).ok_or_else(|| {
+            Problem::new(
+                StatusCode::NOT_FOUND,
+                "no-such-channel",
+                "No such channel",
+                format!("the result has no channel `{channel}`"),
+            )
+            .field("channel", channel)
+        })
+    })
+    .await?;
+    Ok((
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, "image/svg+xml")],
+        svg,
+    )
+        .into_response())
+}
+

@@ -1,0 +1,20 @@
+//! The HTTP service's limits and fixed values, shared by the handlers and the OpenAPI
+//! document (so the document states what the handlers enforce).
+
+/// The largest request body, bytes (larger: 413).
+pub const MAX_BODY_BYTES: usize = 1024 * 1024;
+/// The longest `Idempotency-Key`, bytes.
+pub const MAX_IDEMPOTENCY_KEY_BYTES: usize = 255;
+/// Jobs per page of `GET /v1/jobs` by default, and at most.
+pub const DEFAULT_PAGE_LIMIT: u32 = 100;
+pub const MAX_PAGE_LIMIT: u32 = 1000;
+/// The `Retry-After` of a job that is queued or running, s.
+pub const POLL_RETRY_AFTER_S: u64 = 1;
+/// The largest error body of axum's own that is copied into a problem's detail, bytes.
+pub const MAX_REJECTION_TEXT: usize = 4096;
+/// Every job runs the one process: a scenario.
+pub const PROCESS_ID: &str = "scenario";
+/// The path that answers without a token.
+pub const HEALTH_PATH: &str = "/healthz";
+/// The media type of every error.
+pub const PROBLEM_JSON: &str = "application/problem+json";

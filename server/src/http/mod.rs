@@ -1,0 +1,92 @@
+//! The HTTP service behind `agrivib serve`, one module per concern:
+//!
+//! - [`problem`]: the one error shape, RFC 9457 `application/problem+json`;
+//! - [`auth`]: the bearer token;
+//! - [`body`]: request bodies, the `Idempotency-Key`;
+//! - [`documents`]: the answers as types (status, lists, batches, health, model);
+//! - [`jobs`]: submit, list, follow, cancel, results, plots, CSV;
+//! - [`catalog`]: presets, model, schemas, OpenAPI, health;
+//! - [`openapi`]: the OpenAPI 3.1 document, from the same types and [`limits`].
+//!
+//! Handlers stay on the async runtime only for parsing and answering; store calls go through
+//! `spawn_blocking` and scenario runs through the [`Queue`]'s worker threads. The handlers
+//! know scenarios only as `agrivib-scenarios` documents: no physics here.
+
+pub mod auth;
+pub mod body;
+pub mod catalog;
+pub mod documents;
+pub mod jobs;
+pub mod limits;
+pub mod openapi;
+pub mod problem;
+
+use crate::queue::Queue;
+use crate::store::Store;
+use axum::extract::DefaultBodyLimit;
+use axum::http::{header, Method, StatusCode, Uri};
+use axum::middleware;
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use limits::{HEALTH_PATH, MAX_BODY_BYTES};
+use problem::Problem;
+use std::sync::Arc;
+
+/// What the handlers share.
+pub struct App {
+    pub store: Arc<Store>,
+    pub queue: Arc<Queue>,
+    pub token: Option<String>,
+}
+
+/// The service's routes (the OpenAPI document lists the same; a test checks each answers).
+pub fn router(app: Arc<App>) -> Router {
+    Router::new()
+        .route(HEALTH_PATH, get(catalog::health))
+        .route("/v1/openapi.json", get(catalog::openapi))
+        .route("/v1/schemas/{file}", get(catalog::schema_file))
+        .route("/v1/model", get(catalog::model))
+        .route("/v1/scenarios", get(catalog::presets))
+        .route("/v1/scenarios/{name}", get(catalog::preset))
+        .route("/v1/jobs", get(jobs::list_jobs).post(jobs::submit_job))
+        .route("/v1/jobs/{id}", get(jobs::job_status).delete(jobs::dismiss_job))
+        .route("/v1/jobs/{id}/results", get(jobs::job_results))
+        .route("/v1/jobs/{id}/plots/{file}", get(jobs::job_plot))
+        .route("/v1/jobs/{id}/timeseries.csv", get(jobs::job_time_series_csv))
+        .route("/v1/batches", post(jobs::submit_batch))
+        .fallback(unknown_route)
+        .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+        .layer(middleware::from_fn_with_state(
+            Arc::clone(&app),
+            auth::auth_layer,
+        ))
+        .layer(middleware::from_fn(problem::problem_layer))
+        .with_state(app)
+}
+
+async fn unknown_route(method: Method, uri: Uri) -> Problem {
+    Problem::new(
+        StatusCode::NOT_FOUND,
+        "not-found",
+        "Not found",
+        format!("no route for {method} {}; see /v1/openapi.json", uri.path()),
+    )
+}
+
+/// Runs store work (and anything else that blocks) off the async runtime.
+async fn blocking<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, Problem> + Send + 'static,
+) -> Result<T, Problem> {
+    tokio::task::spawn_blocking(work)
+        .await
+        .unwrap_or_else(|e| Err(Problem::internal(format!("a blocking task failed: {e}"))))
+}
+
+/// A JSON answer of any serialisable document.
+fn json_response(status: StatusCode, body: &impl serde::Serialize) -> Response {
+    match serde_json::to_string(body) {
+        Ok(text) => (status, [(header::CONTENT_TYPE, "application/json")], text).into_response(),
+        Err(e) => Problem::internal(format!("the answer does not serialise: {e}")).into_response(),
+    }
+}

@@ -1,0 +1,190 @@
+//! The OpenAPI 3.1 document of the service, served at `/v1/openapi.json`. Every request and
+//! response body refers to a schema derived (schemars) from the Rust type that parses or
+//! writes it, so the document cannot drift from the code; the limits come from [`super::limits`].
+
+use super::catalog::schema_names;
+use super::documents::{BatchAccepted, Health, JobList, ModelDocument, PresetList, StatusInfo};
+use super::limits::{
+    DEFAULT_PAGE_LIMIT, HEALTH_PATH, MAX_BODY_BYTES, MAX_IDEMPOTENCY_KEY_BYTES, MAX_PAGE_LIMIT,
+    PROBLEM_JSON,
+};
+use super::problem::ProblemDocument;
+use crate::store::Status;
+use agrivib_scenarios::schema::Components;
+use agrivib_scenarios::{BatchRequest, Scenario, ScenarioRequest, ScenarioResult};
+use serde_json::{json, Map, Value};
+use std::sync::OnceLock;
+
+/// The document (built once).
+pub fn document() -> &'static Value {
+    static DOCUMENT: OnceLock<Value> = OnceLock::new();
+    DOCUMENT.get_or_init(build)
+}
+
+fn problem(c: &mut Components, description: &str) -> Value {
+    json!({
+        "description": description,
+        "content": {PROBLEM_JSON: {"schema": c.schema::<ProblemDocument>()}}
+    })
+}
+
+fn content(media_type: &str, schema: Value) -> Value {
+    json!({ media_type: {"schema": schema} })
+}
+
+fn job_id_parameter() -> Value {
+    json!({"name": "id", "in": "path", "required": true, "schema": {"type": "string"},
+           "description": "the job's id (jobID)"})
+}
+
+/// An operation; every one but the health check may answer 401 (a server with a token).
+fn operation(
+    c: &mut Components,
+    id: &str,
+    summary: &str,
+    parameters: Vec<Value>,
+    request: Option<Value>,
+    responses: Value,
+) -> Value {
+    let mut responses = responses;
+    if id != "health" {
+        responses["401"] = problem(
+            c,
+            "the server has a token and the request does not carry it (`Authorization: Bearer <token>`)",
+        );
+    }
+    let mut op = json!({"operationId": id, "summary": summary, "responses": responses});
+    if !parameters.is_empty() {
+        op["parameters"] = Value::Array(parameters);
+    }
+    if let Some(schema) = request {
+        op["requestBody"] = json!({"required": true, "content": content("application/json", schema)});
+    }
+    if id == "health" {
+        op["security"] = json!([]);
+    }
+    op
+}
+
+/// 202 and the errors of a submission.
+fn submission_responses(c: &mut Components, accepted: Value, what: &str) -> Value {
+    let retry_after = json!({"schema": {"type": "integer"}, "description": "seconds before polling"});
+    json!({
+        "202": {
+            "description": what,
+            "headers": {
+                "Location": {"schema": {"type": "string"}, "description": "where to follow the work"},
+                "Retry-After": retry_after,
+                "Idempotent-Replayed": {"schema": {"type": "string", "enum": ["true"]},
+                    "description": "present when the answer replays an earlier request with the same Idempotency-Key"}
+            },
+            "content": content("application/json", accepted)
+        },
+        "400": problem(c, "the body is not JSON, or a header is malformed"),
+        "413": problem(c, &format!("the body is larger than {MAX_BODY_BYTES} bytes")),
+        "415": problem(c, "the body is not sent as application/json"),
+        "422": problem(c, "a field is unknown, of the wrong type or out of range (`field` and `value` name it), or the Idempotency-Key was used with another body"),
+        "503": {
+            "description": "the queue is full; nothing was stored",
+            "headers": {"Retry-After": retry_after},
+            "content": content(PROBLEM_JSON, c.schema::<ProblemDocument>())
+        }
+    })
+}
+
+fn paths(c: &mut Components) -> Map<String, Value> {
+    let idempotency_key = json!({
+        "name": "Idempotency-Key", "in": "header", "required": false,
+        "schema": {"type": "string", "minLength": 1, "maxLength": MAX_IDEMPOTENCY_KEY_BYTES},
+        "description": "the same key with the same body returns the first request's job(s); \
+                        the same key with another body is a 422"
+    });
+    let status_list = Status::ALL.map(|s| s.as_str()).join(", ");
+    let mut paths = Map::new();
+    let mut add = |path: &str, method: &str, op: Value| {
+        let entry = paths.entry(path.to_string()).or_insert_with(|| json!({}));
+        entry[method] = op;
+    };
+
+    let ok = |what: &str, schema: Value| {
+        json!({"200": {"description": what, "content": content("application/json", schema)}})
+    };
+    let r = ok("up", c.schema::<Health>());
+    add(HEALTH_PATH, "get", operation(c, "health", "liveness and queue counts; needs no token", vec![], None, r));
+    let r = json!({"200": {"description": "the OpenAPI document", "content": {"application/json": {"schema": {"type": "object"}}}}});
+    add("/v1/openapi.json", "get", operation(c, "openapi", "this document", vec![], None, r));
+    let mut r = json!({"200": {"description": "a JSON Schema, draft 2020-12", "content": {"application/json": {"schema": {"type": "object"}}}}});
+    r["404"] = problem(c, "no such schema");
+    let file = json!({"name": "file", "in": "path", "required": true, "schema": {"type": "string", "enum": schema_names()}});
+    add("/v1/schemas/{file}", "get", operation(c, "get_schema", "the JSON Schema of a document on its own (for editors and form generators)", vec![file], None, r));
+    let r = ok("the model", c.schema::<ModelDocument>());
+    add("/v1/model", "get", operation(c, "get_model", "the model: parameters with units, defaults and rules; outputs; modes at the defaults", vec![], None, r));
+    let r = ok("their names, descriptions and links", c.schema::<PresetList>());
+    add("/v1/scenarios", "get", operation(c, "list_presets", "the preset scenarios", vec![], None, r));
+    let mut r = ok("the preset's scenario document", c.schema::<Scenario>());
+    r["404"] = problem(c, "no such preset");
+    let name = json!({"name": "name", "in": "path", "required": true, "schema": {"type": "string"}});
+    add("/v1/scenarios/{name}", "get", operation(c, "get_preset", "a preset's scenario document (POST it as is, or edit it)", vec![name], None, r));
+
+    let accepted = c.schema::<StatusInfo>();
+    let r = submission_responses(c, accepted, "stored and queued");
+    let body = c.schema::<ScenarioRequest>();
+    add("/v1/jobs", "post", operation(c, "submit_job", "run one scenario (or a preset with overrides) as a job", vec![idempotency_key.clone()], Some(body), r));
+    let accepted = c.schema::<BatchAccepted>();
+    let r = submission_responses(c, accepted, "every job stored and queued (all or none)");
+    let body = c.schema::<BatchRequest>();
+    add("/v1/batches", "post", operation(c, "submit_batch", "many jobs in one request: a list of scenarios, or one scenario swept over a list of values of a field", vec![idempotency_key], Some(body), r));
+
+    let mut r = ok("a page of status documents", c.schema::<JobList>());
+    r["400"] = problem(c, "an unknown or invalid query parameter");
+    let query = vec![
+        json!({"name": "status", "in": "query", "schema": {"type": "string"},
+               "description": format!("comma-separated statuses ({status_list}), or the parameter repeated")}),
+        json!({"name": "batch", "in": "query", "schema": {"type": "string"}, "description": "a batchID"}),
+        json!({"name": "limit", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": MAX_PAGE_LIMIT, "default": DEFAULT_PAGE_LIMIT}}),
+        json!({"name": "offset", "in": "query", "schema": {"type": "integer", "minimum": 0, "default": 0}}),
+    ];
+    add("/v1/jobs", "get", operation(c, "list_jobs", "the jobs, oldest first, filtered and paged", query, None, r));
+
+    let mut r = ok("the status document (Retry-After while queued or running)", c.schema::<StatusInfo>());
+    r["404"] = problem(c, "no such job");
+    add("/v1/jobs/{id}", "get", operation(c, "get_job", "a job's status", vec![job_id_parameter()], None, r));
+    let mut r = ok("the status document, dismissed", c.schema::<StatusInfo>());
+    r["404"] = problem(c, "no such job");
+    add("/v1/jobs/{id}", "delete", operation(c, "dismiss_job", "cancel a queued or running job (it becomes dismissed); delete a finished one and its results", vec![job_id_parameter()], None, r));
+    let mut r = ok("the result (a run, or a compare of two)", c.schema::<ScenarioResult>());
+    r["404"] = problem(c, "no such job; result-not-ready (with Retry-After) while queued or running; no-result if it failed or was dismissed");
+    add("/v1/jobs/{id}/results", "get", operation(c, "get_result", "the result of a successful job (the JSON `agrivib run` prints)", vec![job_id_parameter()], None, r));
+    let mut r = json!({"200": {"description": "the time series", "content": {"text/csv": {"schema": {"type": "string"}}}}});
+    r["404"] = problem(c, "no such job, result not ready, or the scenario asked for no time series");
+    add("/v1/jobs/{id}/timeseries.csv", "get", operation(c, "get_time_series_csv", "the time series of a successful job as CSV (time_s, then one column per channel; a compare gives coupled.* and road_only.*)", vec![job_id_parameter()], None, r));
+    let mut r = json!({"200": {"description": "the plot", "content": {"image/svg+xml": {"schema": {"type": "string"}}}}});
+    r["404"] = problem(c, "no such job, result not ready, or no such channel");
+    let file = json!({"name": "file", "in": "path", "required": true, "schema": {"type": "string", "pattern": "\\.svg$"}});
+    add("/v1/jobs/{id}/plots/{file}", "get", operation(c, "get_plot", "a channel's time history and PSD as SVG; file is `{channel}.svg`", vec![job_id_parameter(), file], None, r));
+    paths
+}
+
+fn build() -> Value {
+    let mut components = Components::default();
+    let paths = paths(&mut components);
+    json!({
+        "openapi": "3.1.0",
+        "jsonSchemaDialect": "https://json-schema.org/draft/2020-12/schema",
+        "info": {
+            "title": "agrivib scenario server",
+            "version": env!("CARGO_PKG_VERSION"),
+            "description": "Runs ride-vibration scenarios of the 11-DOF agricultural-vehicle model as \
+                            asynchronous jobs (OGC API – Processes style). Errors are RFC 9457 \
+                            problem+json naming the offending field and value."
+        },
+        "servers": [{"url": "/"}],
+        "security": [{"bearer": []}],
+        "paths": paths,
+        "components": {
+            "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer",
+                "description": "required when the server runs with --token or AGRIVIB_TOKEN"}},
+            "schemas": components.into_definitions(),
+        }
+    })
+}

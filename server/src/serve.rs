@@ -1,0 +1,150 @@
+//! `agrivib serve`: its options, and the service's life: open the store, recover the jobs of
+//! the last run, listen, serve until SIGINT or SIGTERM, stop the workers (running jobs go
+//! back to accepted for the next start).
+
+use crate::http::limits::HEALTH_PATH;
+use crate::http::{router, App};
+use crate::queue::{Queue, QueueSettings, DEFAULT_JOB_TIME_LIMIT_S, DEFAULT_QUEUE_CAPACITY};
+use crate::store::Store;
+use anyhow::Context;
+use std::io::Write;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Where `serve` listens unless told otherwise: loopback only.
+pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
+/// The data directory unless told otherwise, relative to the working directory.
+pub const DEFAULT_DATA_DIR: &str = "data";
+/// The environment variable that sets the bearer token when `--token` is not given.
+pub const TOKEN_ENV: &str = "AGRIVIB_TOKEN";
+/// Finished jobs and their results are deleted this long after they finish, h (0: never).
+pub const DEFAULT_RETENTION_H: u64 = 7 * 24;
+/// How often finished jobs past their retention are deleted.
+const RETENTION_SWEEP_INTERVAL: Duration = Duration::from_secs(600);
+
+/// The options of `agrivib serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeOptions {
+    /// Address to listen on (port 0: any free port)
+    #[arg(long, default_value = DEFAULT_ADDR)]
+    pub addr: SocketAddr,
+    /// Where the job store lives
+    #[arg(long, value_name = "DIR", default_value = DEFAULT_DATA_DIR)]
+    pub data_dir: PathBuf,
+    /// Bearer token that every endpoint but /healthz requires
+    #[arg(long, env = TOKEN_ENV, hide_env_values = true, value_parser = non_empty)]
+    pub token: Option<String>,
+    /// Worker threads running scenarios [default: the number of cores]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub workers: Option<u16>,
+    /// Jobs waiting at most; beyond it 503
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_QUEUE_CAPACITY as u32,
+          value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub queue_capacity: u32,
+    /// Longest run of one job, s
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_JOB_TIME_LIMIT_S,
+          value_parser = clap::value_parser!(u64).range(1..=7 * 24 * 3600))]
+    pub job_timeout_s: u64,
+    /// Finished jobs are deleted this long after they finish, h (0: never)
+    #[arg(long, value_name = "H", default_value_t = DEFAULT_RETENTION_H,
+          value_parser = clap::value_parser!(u64).range(0..=100 * 365 * 24))]
+    pub retention_h: u64,
+}
+
+fn non_empty(text: &str) -> Result<String, String> {
+    if text.is_empty() {
+        Err("the token may not be empty".into())
+    } else {
+        Ok(text.to_string())
+    }
+}
+
+impl ServeOptions {
+    /// The queue's settings from these options.
+    pub fn queue(&self) -> QueueSettings {
+        QueueSettings {
+            workers: self
+                .workers
+                .map_or_else(QueueSettings::default_workers, usize::from),
+            capacity: self.queue_capacity as usize,
+            job_time_limit: Duration::from_secs(self.job_timeout_s),
+        }
+    }
+}
+
+/// Serves until SIGINT or SIGTERM; prints `listening on http://ADDR` on stdout once it listens.
+pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
+    let store = Arc::new(Store::open(&options.data_dir)?);
+    let queue = Queue::start(Arc::clone(&store), options.queue())?;
+    if options.token.is_none() && !options.addr.ip().is_loopback() {
+        eprintln!(
+            "agrivib: warning: listening on {} without a token (--token or ${TOKEN_ENV}); every route but {HEALTH_PATH} is open",
+            options.addr
+        );
+    }
+    let app = Arc::new(App {
+        store: Arc::clone(&store),
+        queue: Arc::clone(&queue),
+        token: options.token.clone(),
+    });
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("agrivib-http")
+        .build()
+        .context("tokio runtime")?;
+    let served = runtime.block_on(async {
+        let listener = tokio::net::TcpListener::bind(options.addr)
+            .await
+            .with_context(|| format!("listen on {}", options.addr))?;
+        let local = listener.local_addr()?;
+        println!("listening on http://{local}");
+        std::io::stdout().flush().ok();
+        if options.retention_h > 0 {
+            tokio::spawn(retention_sweeper(Arc::clone(&store), options.retention_h));
+        }
+        axum::serve(listener, router(app))
+            .with_graceful_shutdown(shutdown_signal())
+            .await
+            .context("serve")
+    });
+    queue.shutdown();
+    served
+}
+
+/// Deletes finished jobs past their retention, at start and then periodically.
+async fn retention_sweeper(store: Arc<Store>, retention_h: u64) {
+    let retention_ms = i64::try_from(retention_h.saturating_mul(3_600_000)).unwrap_or(i64::MAX);
+    let mut tick = tokio::time::interval(RETENTION_SWEEP_INTERVAL);
+    loop {
+        tick.tick().await;
+        let store = Arc::clone(&store);
+        let cutoff = crate::store::now_ms().saturating_sub(retention_ms);
+        match tokio::task::spawn_blocking(move || store.purge_finished_before(cutoff)).await {
+            Ok(Ok(0)) => {}
+            Ok(Ok(n)) => {
+                eprintln!("agrivib: deleted {n} jobs past their retention of {retention_h} h")
+            }
+            Ok(Err(e)) => eprintln!("agrivib: retention sweep: {e}"),
+            Err(e) => eprintln!("agrivib: retention sweep: {e}"),
+        }
+    }
+}
+
+async fn shutdown_signal() {
+    let interrupt = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut terminate =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+                .expect("install the SIGTERM handler");
+        tokio::select! {
+            _ = interrupt => {}
+            _ = terminate.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    interrupt.await.ok();
+    eprintln!("agrivib: shutting down");
+}
