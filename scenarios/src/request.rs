@@ -173,17 +173,20 @@ impl BatchRequest {
                 "must be a JSON object: {\"scenarios\": [...]} or {\"base\": ..., \"sweep\": {\"field\", \"values\"}}",
             ));
         }
-        let length_error = |field: &str, n: usize| {
+        let length_error = |field: &str, values: &[Value]| {
             FieldError::new(
                 field,
-                n,
-                format!("must be an array of 1 to {MAX_BATCH} entries (has {n})"),
+                values.to_vec(),
+                format!(
+                    "must be an array of 1 to {MAX_BATCH} entries (has {})",
+                    values.len()
+                ),
             )
         };
         if doc.get("scenarios").is_some() || doc.get("base").is_none() {
             let list: BatchList = from_value(doc)?;
             if !(1..=MAX_BATCH).contains(&list.scenarios.len()) {
-                return Err(length_error("scenarios", list.scenarios.len()));
+                return Err(length_error("scenarios", &list.scenarios));
             }
             return list
                 .scenarios
@@ -202,7 +205,7 @@ impl BatchRequest {
         }
         let Sweep { field, values } = batch.sweep;
         if !(1..=MAX_BATCH).contains(&values.len()) {
-            return Err(length_error("sweep.values", values.len()));
+            return Err(length_error("sweep.values", &values));
         }
         values
             .into_iter()

@@ -5,12 +5,68 @@ use crate::request::{BatchRequest, ScenarioRequest};
 use crate::result::ScenarioResult;
 use crate::Scenario;
 use schemars::generate::SchemaSettings;
-use schemars::{JsonSchema, SchemaGenerator};
-use serde_json::{Map, Value};
+use schemars::transform::{transform_subschemas, ReplaceBoolSchemas, Transform};
+use schemars::{JsonSchema, Schema, SchemaGenerator};
+use serde_json::{json, Map, Value};
+
+/// A unit enum whose variants carry doc comments comes out of schemars as a `oneOf` of
+/// `{"const": …, "description": …}`; client generators (openapi-python-client among them)
+/// read that as "the first value only". This writes it as the plain `{"type": "string",
+/// "enum": […]}` with the variants' descriptions listed in the enum's own.
+#[derive(Debug, Clone)]
+struct ConstOneOfToEnum;
+
+impl Transform for ConstOneOfToEnum {
+    fn transform(&mut self, schema: &mut Schema) {
+        transform_subschemas(self, schema);
+        let Some(branches) = schema.get("oneOf").and_then(Value::as_array) else {
+            return;
+        };
+        let strings: Option<Vec<(String, Option<String>)>> = branches
+            .iter()
+            .map(|b| {
+                let value = b.get("const")?.as_str()?.to_string();
+                let doc = b.get("description").and_then(Value::as_str).map(str::to_string);
+                Some((value, doc))
+            })
+            .collect();
+        let Some(strings) = strings else { return };
+        let mut description = schema
+            .get("description")
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string();
+        for (value, doc) in &strings {
+            if let Some(doc) = doc {
+                description.push_str(&format!("\n- `{value}`: {doc}"));
+            }
+        }
+        let object = schema.ensure_object();
+        object.remove("oneOf");
+        object.insert("type".into(), json!("string"));
+        object.insert(
+            "enum".into(),
+            json!(strings.iter().map(|(v, _)| v).collect::<Vec<_>>()),
+        );
+        if !description.is_empty() {
+            object.insert("description".into(), json!(description.trim_start()));
+        }
+    }
+}
+
+/// Draft 2020-12 with the transforms every published schema gets: no boolean schemas (`true`
+/// for "any value" becomes `{}`, which every generator reads) and plain string enums.
+fn settings() -> SchemaSettings {
+    SchemaSettings::draft2020_12()
+        .with_transform(ReplaceBoolSchemas {
+            skip_additional_properties: false,
+        })
+        .with_transform(ConstOneOfToEnum)
+}
 
 /// A standalone schema of `T` (definitions under `$defs`).
 pub fn schema_of<T: JsonSchema>() -> Value {
-    schemars::schema_for!(T).to_value()
+    settings().into_generator().into_root_schema_for::<T>().to_value()
 }
 
 /// The standalone schemas served for editors, by file name.
@@ -31,7 +87,7 @@ pub struct Components {
 
 impl Default for Components {
     fn default() -> Self {
-        let settings = SchemaSettings::draft2020_12().with(|s| {
+        let settings = settings().with(|s| {
             s.definitions_path = "/components/schemas".into();
         });
         Components {

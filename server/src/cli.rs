@@ -126,7 +126,10 @@ fn requested_document(args: &RunOptions) -> Result<(String, serde_json::Value), 
             let doc = parse_json(&text).map_err(|e| input_error(file, e))?;
             (file.clone(), doc)
         }
-        (None, Some(name)) => (format!("preset {name}"), serde_json::json!({ "preset": name })),
+        (None, Some(name)) => (
+            format!("preset {name}"),
+            serde_json::json!({ "preset": name }),
+        ),
         (None, None) => unreachable!("clap requires a FILE or --preset"),
     };
     // The full document (a preset's with its own overrides), so that `null` in --overrides
@@ -197,9 +200,10 @@ mod tests {
     #[test]
     fn serve_options_parse_and_refuse_nonsense() {
         let parse = |s: &str| Cli::try_parse_from(format!("agrivib serve {s}").split_whitespace());
-        let Command::Serve(o) = parse("--addr 127.0.0.1:0 --workers=3 --queue-capacity 5 --job-timeout-s 9")
-            .unwrap()
-            .command
+        let Command::Serve(o) =
+            parse("--addr 127.0.0.1:0 --workers=3 --queue-capacity 5 --job-timeout-s 9")
+                .unwrap()
+                .command
         else {
             panic!("serve")
         };
@@ -207,7 +211,13 @@ mod tests {
         let q = o.queue();
         assert_eq!((q.workers, q.capacity), (3, 5));
         assert_eq!(q.job_time_limit, std::time::Duration::from_secs(9));
-        for bad in ["--workers 0", "--addr nowhere", "--bogus 1", "--token", "--retention-h -1"] {
+        for bad in [
+            "--workers 0",
+            "--addr nowhere",
+            "--bogus 1",
+            "--token",
+            "--retention-h -1",
+        ] {
             let e = parse(bad).unwrap_err();
             assert_eq!(e.exit_code(), 2, "{bad}");
         }

@@ -8,8 +8,8 @@
 //! if the store moves it from accepted to running, and a cancelled job's late result is
 //! refused by the store.
 
-use agrivib_scenarios::{run, RunError, Scenario};
 use crate::store::{Status, Store};
+use agrivib_scenarios::{run, RunError, Scenario};
 use std::collections::{HashMap, VecDeque};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};

@@ -40,7 +40,8 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
 }
 
 fn main() {
-    let scenario = agrivib_scenarios::ScenarioRequest::scenario_from(&job()).expect("the preset parses");
+    let scenario =
+        agrivib_scenarios::ScenarioRequest::scenario_from(&job()).expect("the preset parses");
     let mut alone: Vec<Duration> = (0..ALONE_RUNS)
         .map(|_| {
             let started = Instant::now();
@@ -64,7 +65,7 @@ fn main() {
         let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..clients)
                 .map(|_| {
-                    let client = server.client();
+                    let client = server.client().unchecked();
                     scope.spawn(move || {
                         let mut mine = Vec::new();
                         for _ in 0..jobs_each {

@@ -8,6 +8,9 @@
   decoded result (built once per session with cargo from `CARGO`, else `cargo` on the PATH, in
   the repository root; the same as `cargo run --release -q -p agrivib-model --example
   simulate_cli < document.json`).
+- `agrivib_server`: one `agrivib serve --addr 127.0.0.1:0 --workers 2` per session on a temporary
+  data dir (binary `AGRIVIB_BIN`, else `<repo>/target/release/agrivib`; see server.py); a
+  missing binary is a failure with the command that builds it.
 
 Run from the repository root: `python -m pytest -q tests/python`.
 """
@@ -113,3 +116,25 @@ def fmu_path() -> Path:
 @pytest.fixture(scope="session")
 def simulate_cli():
     return run_simulate_cli
+
+
+@pytest.fixture(scope="session")
+def agrivib_server(tmp_path_factory):
+    from server import AgrivibServer, ServerError, agrivib_binary
+
+    binary = agrivib_binary(root_dir())
+    if not binary.is_file():
+        pytest.fail(
+            f"the server binary {binary} does not exist: build it with `cargo build --release "
+            f"-p agrivib` in {root_dir()} or point AGRIVIB_BIN at it",
+            pytrace=False,
+        )
+    server = AgrivibServer(binary, tmp_path_factory.mktemp("agrivib-serve") / "data")
+    try:
+        server.start()
+    except ServerError as error:
+        pytest.fail(str(error), pytrace=False)
+    try:
+        yield server
+    finally:
+        server.stop()

@@ -379,7 +379,10 @@ fn bad_commands_exit_2_with_the_usage() {
     refused(&agrivib(&["serve", "--workers", "0"]), &["--workers"]);
     for args in [&[][..], &["fly"], &["run"], &["serve", "--workers", "0"]] {
         let message = stderr(&agrivib(args));
-        assert!(message.ends_with('\n'), "{args:?}: a trailing newline: {message:?}");
+        assert!(
+            message.ends_with('\n'),
+            "{args:?}: a trailing newline: {message:?}"
+        );
     }
 }
 
@@ -389,7 +392,10 @@ fn every_subcommand_has_help_and_the_binary_a_version() {
         let o = agrivib(&[command, "--help"]);
         assert!(o.status.success(), "{command} --help: {}", stderr(&o));
         let text = String::from_utf8(o.stdout).unwrap();
-        assert!(text.contains(&format!("Usage: agrivib {command}")), "{text}");
+        assert!(
+            text.contains(&format!("Usage: agrivib {command}")),
+            "{text}"
+        );
     }
     let o = agrivib(&["--version"]);
     assert_eq!(

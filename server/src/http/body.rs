@@ -50,7 +50,10 @@ pub fn canonical_json(value: &Value) -> String {
 
 /// The JSON document of a POST: `Content-Type: application/json` (or `…+json`), at most
 /// [`MAX_BODY_BYTES`], valid JSON.
-pub fn json_body(headers: &HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Value, Problem> {
+pub fn json_body(
+    headers: &HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Value, Problem> {
     let content_type = headers
         .get(header::CONTENT_TYPE)
         .map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned());

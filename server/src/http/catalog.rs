@@ -99,7 +99,10 @@ pub async fn schema_file(file: Result<Path<String>, PathRejection>) -> Result<Re
                 StatusCode::NOT_FOUND,
                 "no-such-schema",
                 "No such schema",
-                format!("there is no schema `{file}`; known: {}", schema_names().join(", ")),
+                format!(
+                    "there is no schema `{file}`; known: {}",
+                    schema_names().join(", ")
+                ),
             )
             .field("file", file.as_str())
         })?;

@@ -190,10 +190,11 @@ pub async fn submit_batch(
     let document = json_body(&headers, body)?;
     let scenarios = parse_guarded(|| BatchRequest::scenarios_from(&document))?;
     let capacity = app.queue.settings().capacity;
-    let count_field = if document.get("scenarios").is_some() {
-        "scenarios"
+    // The array that made too many jobs, as sent.
+    let (count_field, pointer) = if document.get("scenarios").is_some() {
+        ("scenarios", "/scenarios")
     } else {
-        "sweep.values"
+        ("sweep.values", "/sweep/values")
     };
     if scenarios.is_empty() || scenarios.len() > capacity {
         return Err(Problem::new(
@@ -205,7 +206,10 @@ pub async fn submit_batch(
                 scenarios.len()
             ),
         )
-        .field(count_field, scenarios.len()));
+        .field(
+            count_field,
+            document.pointer(pointer).cloned().unwrap_or_default(),
+        ));
     }
     let key = key.map(|k| (k, fingerprint("/v1/batches", &document)));
     let submitted = blocking(move || submit(&app, scenarios, true, key)).await?;
@@ -322,7 +326,6 @@ pub async fn list_jobs(
         },
     ))
 }
-
 
 fn percent_encode(text: &str) -> String {
     text.bytes()
@@ -512,4 +515,3 @@ pub async fn job_plot(
     )
         .into_response())
 }
-

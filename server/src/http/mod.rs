@@ -50,10 +50,16 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/v1/scenarios", get(catalog::presets))
         .route("/v1/scenarios/{name}", get(catalog::preset))
         .route("/v1/jobs", get(jobs::list_jobs).post(jobs::submit_job))
-        .route("/v1/jobs/{id}", get(jobs::job_status).delete(jobs::dismiss_job))
+        .route(
+            "/v1/jobs/{id}",
+            get(jobs::job_status).delete(jobs::dismiss_job),
+        )
         .route("/v1/jobs/{id}/results", get(jobs::job_results))
         .route("/v1/jobs/{id}/plots/{file}", get(jobs::job_plot))
-        .route("/v1/jobs/{id}/timeseries.csv", get(jobs::job_time_series_csv))
+        .route(
+            "/v1/jobs/{id}/timeseries.csv",
+            get(jobs::job_time_series_csv),
+        )
         .route("/v1/batches", post(jobs::submit_batch))
         .fallback(unknown_route)
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))

@@ -58,7 +58,8 @@ fn operation(
         op["parameters"] = Value::Array(parameters);
     }
     if let Some(schema) = request {
-        op["requestBody"] = json!({"required": true, "content": content("application/json", schema)});
+        op["requestBody"] =
+            json!({"required": true, "content": content("application/json", schema)});
     }
     if id == "health" {
         op["security"] = json!([]);
@@ -68,7 +69,8 @@ fn operation(
 
 /// 202 and the errors of a submission.
 fn submission_responses(c: &mut Components, accepted: Value, what: &str) -> Value {
-    let retry_after = json!({"schema": {"type": "integer"}, "description": "seconds before polling"});
+    let retry_after =
+        json!({"schema": {"type": "integer"}, "description": "seconds before polling"});
     json!({
         "202": {
             "description": what,
@@ -106,30 +108,95 @@ fn paths(c: &mut Components) -> Map<String, Value> {
         entry[method] = op;
     };
 
-    let ok = |what: &str, schema: Value| {
-        json!({"200": {"description": what, "content": content("application/json", schema)}})
-    };
+    let ok = |what: &str, schema: Value| json!({"200": {"description": what, "content": content("application/json", schema)}});
     let r = ok("up", c.schema::<Health>());
-    add(HEALTH_PATH, "get", operation(c, "health", "liveness and queue counts; needs no token", vec![], None, r));
+    add(
+        HEALTH_PATH,
+        "get",
+        operation(
+            c,
+            "health",
+            "liveness and queue counts; needs no token",
+            vec![],
+            None,
+            r,
+        ),
+    );
     let r = json!({"200": {"description": "the OpenAPI document", "content": {"application/json": {"schema": {"type": "object"}}}}});
-    add("/v1/openapi.json", "get", operation(c, "openapi", "this document", vec![], None, r));
+    add(
+        "/v1/openapi.json",
+        "get",
+        operation(c, "openapi", "this document", vec![], None, r),
+    );
     let mut r = json!({"200": {"description": "a JSON Schema, draft 2020-12", "content": {"application/json": {"schema": {"type": "object"}}}}});
     r["404"] = problem(c, "no such schema");
     let file = json!({"name": "file", "in": "path", "required": true, "schema": {"type": "string", "enum": schema_names()}});
-    add("/v1/schemas/{file}", "get", operation(c, "get_schema", "the JSON Schema of a document on its own (for editors and form generators)", vec![file], None, r));
+    add(
+        "/v1/schemas/{file}",
+        "get",
+        operation(
+            c,
+            "get_schema",
+            "the JSON Schema of a document on its own (for editors and form generators)",
+            vec![file],
+            None,
+            r,
+        ),
+    );
     let r = ok("the model", c.schema::<ModelDocument>());
-    add("/v1/model", "get", operation(c, "get_model", "the model: parameters with units, defaults and rules; outputs; modes at the defaults", vec![], None, r));
-    let r = ok("their names, descriptions and links", c.schema::<PresetList>());
-    add("/v1/scenarios", "get", operation(c, "list_presets", "the preset scenarios", vec![], None, r));
+    add(
+        "/v1/model",
+        "get",
+        operation(
+            c,
+            "get_model",
+            "the model: parameters with units, defaults and rules; outputs; modes at the defaults",
+            vec![],
+            None,
+            r,
+        ),
+    );
+    let r = ok(
+        "their names, descriptions and links",
+        c.schema::<PresetList>(),
+    );
+    add(
+        "/v1/scenarios",
+        "get",
+        operation(c, "list_presets", "the preset scenarios", vec![], None, r),
+    );
     let mut r = ok("the preset's scenario document", c.schema::<Scenario>());
     r["404"] = problem(c, "no such preset");
-    let name = json!({"name": "name", "in": "path", "required": true, "schema": {"type": "string"}});
-    add("/v1/scenarios/{name}", "get", operation(c, "get_preset", "a preset's scenario document (POST it as is, or edit it)", vec![name], None, r));
+    let name =
+        json!({"name": "name", "in": "path", "required": true, "schema": {"type": "string"}});
+    add(
+        "/v1/scenarios/{name}",
+        "get",
+        operation(
+            c,
+            "get_preset",
+            "a preset's scenario document (POST it as is, or edit it)",
+            vec![name],
+            None,
+            r,
+        ),
+    );
 
     let accepted = c.schema::<StatusInfo>();
     let r = submission_responses(c, accepted, "stored and queued");
     let body = c.schema::<ScenarioRequest>();
-    add("/v1/jobs", "post", operation(c, "submit_job", "run one scenario (or a preset with overrides) as a job", vec![idempotency_key.clone()], Some(body), r));
+    add(
+        "/v1/jobs",
+        "post",
+        operation(
+            c,
+            "submit_job",
+            "run one scenario (or a preset with overrides) as a job",
+            vec![idempotency_key.clone()],
+            Some(body),
+            r,
+        ),
+    );
     let accepted = c.schema::<BatchAccepted>();
     let r = submission_responses(c, accepted, "every job stored and queued (all or none)");
     let body = c.schema::<BatchRequest>();
@@ -144,24 +211,77 @@ fn paths(c: &mut Components) -> Map<String, Value> {
         json!({"name": "limit", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": MAX_PAGE_LIMIT, "default": DEFAULT_PAGE_LIMIT}}),
         json!({"name": "offset", "in": "query", "schema": {"type": "integer", "minimum": 0, "default": 0}}),
     ];
-    add("/v1/jobs", "get", operation(c, "list_jobs", "the jobs, oldest first, filtered and paged", query, None, r));
+    add(
+        "/v1/jobs",
+        "get",
+        operation(
+            c,
+            "list_jobs",
+            "the jobs, oldest first, filtered and paged",
+            query,
+            None,
+            r,
+        ),
+    );
 
-    let mut r = ok("the status document (Retry-After while queued or running)", c.schema::<StatusInfo>());
+    let mut r = ok(
+        "the status document (Retry-After while queued or running)",
+        c.schema::<StatusInfo>(),
+    );
     r["404"] = problem(c, "no such job");
-    add("/v1/jobs/{id}", "get", operation(c, "get_job", "a job's status", vec![job_id_parameter()], None, r));
+    add(
+        "/v1/jobs/{id}",
+        "get",
+        operation(
+            c,
+            "get_job",
+            "a job's status",
+            vec![job_id_parameter()],
+            None,
+            r,
+        ),
+    );
     let mut r = ok("the status document, dismissed", c.schema::<StatusInfo>());
     r["404"] = problem(c, "no such job");
     add("/v1/jobs/{id}", "delete", operation(c, "dismiss_job", "cancel a queued or running job (it becomes dismissed); delete a finished one and its results", vec![job_id_parameter()], None, r));
-    let mut r = ok("the result (a run, or a compare of two)", c.schema::<ScenarioResult>());
+    let mut r = ok(
+        "the result (a run, or a compare of two)",
+        c.schema::<ScenarioResult>(),
+    );
     r["404"] = problem(c, "no such job; result-not-ready (with Retry-After) while queued or running; no-result if it failed or was dismissed");
-    add("/v1/jobs/{id}/results", "get", operation(c, "get_result", "the result of a successful job (the JSON `agrivib run` prints)", vec![job_id_parameter()], None, r));
+    add(
+        "/v1/jobs/{id}/results",
+        "get",
+        operation(
+            c,
+            "get_result",
+            "the result of a successful job (the JSON `agrivib run` prints)",
+            vec![job_id_parameter()],
+            None,
+            r,
+        ),
+    );
     let mut r = json!({"200": {"description": "the time series", "content": {"text/csv": {"schema": {"type": "string"}}}}});
-    r["404"] = problem(c, "no such job, result not ready, or the scenario asked for no time series");
+    r["404"] = problem(
+        c,
+        "no such job, result not ready, or the scenario asked for no time series",
+    );
     add("/v1/jobs/{id}/timeseries.csv", "get", operation(c, "get_time_series_csv", "the time series of a successful job as CSV (time_s, then one column per channel; a compare gives coupled.* and road_only.*)", vec![job_id_parameter()], None, r));
     let mut r = json!({"200": {"description": "the plot", "content": {"image/svg+xml": {"schema": {"type": "string"}}}}});
     r["404"] = problem(c, "no such job, result not ready, or no such channel");
     let file = json!({"name": "file", "in": "path", "required": true, "schema": {"type": "string", "pattern": "\\.svg$"}});
-    add("/v1/jobs/{id}/plots/{file}", "get", operation(c, "get_plot", "a channel's time history and PSD as SVG; file is `{channel}.svg`", vec![job_id_parameter(), file], None, r));
+    add(
+        "/v1/jobs/{id}/plots/{file}",
+        "get",
+        operation(
+            c,
+            "get_plot",
+            "a channel's time history and PSD as SVG; file is `{channel}.svg`",
+            vec![job_id_parameter(), file],
+            None,
+            r,
+        ),
+    );
     paths
 }
 

@@ -230,10 +230,7 @@ pub async fn problem_layer(request: Request, next: Next) -> Response {
         let (mut parts, _) = response.into_parts();
         parts.extensions.remove::<Problem>();
         parts.headers.remove(header::CONTENT_LENGTH);
-        return Response::from_parts(
-            parts,
-            Body::from(problem.body(Some(&instance))),
-        );
+        return Response::from_parts(parts, Body::from(problem.body(Some(&instance))));
     }
     if !(status.is_client_error() || status.is_server_error()) {
         return response;
@@ -248,9 +245,5 @@ pub async fn problem_layer(request: Request, next: Next) -> Response {
         .headers
         .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
     parts.headers.remove(header::CONTENT_LENGTH);
-    Response::from_parts(
-        parts,
-        Body::from(problem.body(Some(&instance))),
-    )
+    Response::from_parts(parts, Body::from(problem.body(Some(&instance))))
 }
-

@@ -5,6 +5,8 @@
 
 #![allow(dead_code)]
 
+pub mod contract;
+
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -116,6 +118,9 @@ pub struct Client {
     agent: ureq::Agent,
     base: String,
     token: Option<String>,
+    /// Hold every answer to the OpenAPI document ([`contract`]); off for the load benchmark,
+    /// which measures the server, not the check.
+    check_contract: bool,
 }
 
 impl Client {
@@ -129,7 +134,14 @@ impl Client {
             agent,
             base: base.to_string(),
             token: None,
+            check_contract: true,
         }
+    }
+
+    /// The same client without the OpenAPI check of every answer.
+    pub fn unchecked(mut self) -> Client {
+        self.check_contract = false;
+        self
     }
 
     pub fn with_token(mut self, token: &str) -> Client {
@@ -149,6 +161,7 @@ impl Client {
         for (name, value) in headers {
             request = request.header(*name, *value);
         }
+        let body_sent = body;
         let request = request.body(body.to_vec()).expect("a valid request");
         let mut response = self
             .agent
@@ -170,11 +183,22 @@ impl Client {
             .limit(1 << 30)
             .read_to_string()
             .unwrap_or_else(|e| panic!("{method} {path}: reading the body: {e}"));
-        Answer {
+        let answer = Answer {
             status: response.status().as_u16(),
             headers,
             body,
+        };
+        if self.check_contract {
+            contract::check(
+                method,
+                path,
+                body_sent,
+                answer.status,
+                answer.header("content-type"),
+                &answer.body,
+            );
         }
+        answer
     }
 
     pub fn get(&self, path: &str) -> Answer {
