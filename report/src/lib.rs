@@ -3,5 +3,8 @@
 //! `agrivib-scenarios`.
 
 pub mod chart;
+mod error;
 pub mod paper;
 pub mod plot;
+
+pub use error::ReportError;

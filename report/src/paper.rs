@@ -1,7 +1,7 @@
 //! `agrivib paper DIR`: every figure and table of the paper beside ours, in `DIR/report.md`
 //! with SVG figures beside it (`cargo xtask paper` writes `docs/paper`).
 //!
-//! The paper's scenarios run as presets through [`scenario::run`], the code that serves them;
+//! The paper's scenarios run as presets through [`agrivib_scenarios::run()`], the code that serves them;
 //! the rest (the road's PSD against Sq(n), the modes, a stiffness sweep by the spectral
 //! method) calls the model crate directly. DIR's `report.md`, `timings.txt` and `*.svg` are
 //! deleted and written again, so nothing stale survives a change of figures.
@@ -16,20 +16,21 @@
 //! should be read against them when the report is regenerated.
 
 use crate::chart::{Axis, Chart, Dash, Mark, Series};
-use crate::scenario::{self, time_series_columns, Scenario};
+use crate::ReportError;
 use agrivib_model::analysis::{rms, welch_psd, WelchSettings};
 use agrivib_model::response::{damped_modes, natural_frequencies, road_response_psd};
 use agrivib_model::road::{grade_gq_n0, road_psd, Harmonics, Road, ROAD_GRID_STEP, ROAD_N0};
 use agrivib_model::vehicle::DOFS;
 use agrivib_model::{output_index, Parameters, StateSpace, Vehicle};
-use serde_json::{json, Value};
+use agrivib_scenarios::limits::DEFAULT_SAMPLE_RATE_HZ;
+use agrivib_scenarios::request::preset_scenario;
+use agrivib_scenarios::{
+    time_series_columns, Block, CompareResult, Method, PsdSettings, RunResult, Scenario,
+    ScenarioResult, SeriesFormat, TimeSeriesRequest,
+};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::process::ExitCode;
 use std::time::Instant;
-
-const USAGE: &str =
-    "usage: agrivib paper DIR   (writes DIR/report.md, its SVG figures and DIR/timings.txt)";
 
 /// The presets the paper's results come from (`scenarios/*.json`).
 const PRESET_ROAD: &str = "paper-random-road-d-30kmh";
@@ -94,7 +95,7 @@ const DIGITS: usize = 4;
 /// the start-up and a few seconds of steady vibration.
 const HISTORY_SHOWN_S: f64 = 10.0;
 /// Ride-band edges of the PSD maxima, Hz (as the scenario engine's `ride_band`).
-const RIDE_BAND_HZ: (f64, f64) = scenario::RIDE_BAND_HZ;
+const RIDE_BAND_HZ: (f64, f64) = agrivib_scenarios::limits::RIDE_BAND_HZ;
 /// Welch segment of the road profile's spatial PSD, samples of the road grid (512 m: a
 /// resolution of 1/512 1/m resolves the grade's lowest octave with 8 bins).
 const ROAD_PSD_SEGMENT: usize = 16_384;
@@ -122,32 +123,6 @@ const DB_REFERENCES: [(f64, &str); 3] = [
     (1e-6, "1e-6 m/s² (ISO 1683)"),
 ];
 
-/// Runs `agrivib paper DIR`.
-pub fn main(args: &[String]) -> ExitCode {
-    let dir = match args {
-        [dir] if !dir.starts_with('-') => Path::new(dir),
-        _ => {
-            eprintln!("{USAGE}");
-            return ExitCode::from(2);
-        }
-    };
-    let started = Instant::now();
-    match generate().and_then(|report| report.write(dir)) {
-        Ok(()) => {
-            eprintln!(
-                "agrivib paper: wrote {} in {:.1} s",
-                dir.join("report.md").display(),
-                started.elapsed().as_secs_f64()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("agrivib paper: {e}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
 /// The report: its markdown, its figures (file name, SVG) and the time each section took.
 pub struct Report {
     pub markdown: String,
@@ -157,8 +132,11 @@ pub struct Report {
 
 impl Report {
     /// Replaces DIR's report, timings and SVGs with these.
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
-        let io = |what: &Path, e: std::io::Error| format!("{}: {e}", what.display());
+    pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
+        let io = |what: &Path, source: std::io::Error| ReportError::Io {
+            path: what.to_path_buf(),
+            source,
+        };
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))? {
             let path = entry.map_err(|e| io(dir, e))?.path();
@@ -188,11 +166,11 @@ impl Report {
 }
 
 /// Runs everything and builds the report.
-pub fn generate() -> Result<Report, String> {
+pub fn generate() -> Result<Report, ReportError> {
     let mut out = Output::default();
     let mut timings = Vec::new();
     let mut timed =
-        |name: &str, out: &mut Output, f: &dyn Fn(&mut Output) -> Result<(), String>| {
+        |name: &str, out: &mut Output, f: &dyn Fn(&mut Output) -> Result<(), ReportError>| {
             let t = Instant::now();
             let result = f(out);
             timings.push((name.to_string(), t.elapsed().as_secs_f64()));
@@ -381,19 +359,6 @@ fn row(quantity: &str, paper: &str, ours: &str, agree: &str, why: &str) -> [Stri
     [quantity, paper, ours, agree, why].map(str::to_string)
 }
 
-fn number(v: &Value, pointer: &str) -> Result<f64, String> {
-    v.pointer(pointer)
-        .and_then(Value::as_f64)
-        .ok_or_else(|| format!("result has no number at {pointer}"))
-}
-
-fn numbers(v: &Value, pointer: &str) -> Result<Vec<f64>, String> {
-    v.pointer(pointer)
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .ok_or_else(|| format!("result has no array at {pointer}"))
-}
-
 fn max_abs_in(x: &[f64], rate_hz: f64, from_s: f64, to_s: f64) -> (f64, f64) {
     let (lo, hi) = (
         (from_s * rate_hz).round() as usize,
@@ -412,12 +377,78 @@ fn max_abs_in(x: &[f64], rate_hz: f64, from_s: f64, to_s: f64) -> (f64, f64) {
 // Runs through the scenario engine
 // ---------------------------------------------------------------------------------------------
 
-fn preset(name: &str, overrides: Value) -> Result<Scenario, String> {
-    scenario::preset(name, Some(&overrides)).map_err(|e| format!("preset {name}: {e}"))
+/// A preset's scenario, changed by `change`, then validated (every default filled in).
+fn preset(name: &str, change: impl FnOnce(&mut Scenario)) -> Result<Scenario, ReportError> {
+    let mut s = preset_scenario(name).ok_or_else(|| ReportError::Preset {
+        name: name.to_string(),
+        source: agrivib_scenarios::FieldError::new("preset", name, "unknown preset"),
+    })?;
+    change(&mut s);
+    s.validate().map_err(|source| ReportError::Preset {
+        name: name.to_string(),
+        source,
+    })?;
+    Ok(s)
 }
 
-fn run(s: &Scenario) -> Result<Value, String> {
-    scenario::run(s, &mut |_| true).map_err(|e| format!("run: {e}"))
+/// The preset's scenario as it is.
+fn preset_as_is(name: &str) -> Result<Scenario, ReportError> {
+    preset(name, |_| {})
+}
+
+/// A time series of every sample, as JSON arrays.
+fn full_series() -> Option<TimeSeriesRequest> {
+    Some(TimeSeriesRequest {
+        rate_hz: Some(DEFAULT_SAMPLE_RATE_HZ),
+        format: SeriesFormat::Json,
+    })
+}
+
+fn run(name: &str, s: &Scenario) -> Result<ScenarioResult, ReportError> {
+    agrivib_scenarios::run(s, &mut |_| true).map_err(|source| ReportError::Run {
+        name: name.to_string(),
+        source,
+    })
+}
+
+/// A `random_road` or `block_test` run of a preset's scenario.
+fn run_one(name: &str, s: &Scenario) -> Result<RunResult, ReportError> {
+    match run(name, s)? {
+        ScenarioResult::Run(r) => Ok(*r),
+        ScenarioResult::Compare(_) => Err(ReportError::missing(format!(
+            "preset {name}: a compare result where one run was expected"
+        ))),
+    }
+}
+
+/// A `compare` run of a preset's scenario.
+fn run_compare(name: &str, s: &Scenario) -> Result<CompareResult, ReportError> {
+    match run(name, s)? {
+        ScenarioResult::Compare(c) => Ok(*c),
+        ScenarioResult::Run(_) => Err(ReportError::missing(format!(
+            "preset {name}: one run where a compare result was expected"
+        ))),
+    }
+}
+
+/// A block's start, filled in by validation.
+fn position(b: &Block) -> f64 {
+    b.position.expect("validate fills in the block positions")
+}
+
+/// A block's flat top, filled in by validation.
+fn top_length(b: &Block) -> f64 {
+    b.length.expect("validate fills in the block lengths")
+}
+
+/// A channel's statistics.
+fn channel<'a>(
+    r: &'a RunResult,
+    name: &str,
+) -> Result<&'a agrivib_scenarios::ChannelResult, ReportError> {
+    r.channels
+        .get(name)
+        .ok_or_else(|| ReportError::missing(format!("result has no channel {name}")))
 }
 
 /// One channel of a result: its history (from rest), PSD and statistics.
@@ -432,8 +463,8 @@ struct Channel {
 }
 
 impl Channel {
-    fn of(result: &Value, name: &str) -> Result<Channel, String> {
-        let c = format!("/channels/{name}");
+    fn of(result: &RunResult, name: &str) -> Result<Channel, ReportError> {
+        let c = channel(result, name)?;
         let (history, rate_hz) = match time_series_columns(result) {
             Some(ts) => (
                 ts.columns
@@ -448,13 +479,15 @@ impl Channel {
         Ok(Channel {
             history,
             rate_hz,
-            frequency_hz: numbers(result, &format!("{c}/psd/frequency_hz"))?,
-            density: numbers(result, &format!("{c}/psd/density"))?,
-            rms: number(result, &format!("{c}/rms")).unwrap_or(f64::NAN),
-            max_abs: number(result, &format!("{c}/max_abs")).unwrap_or(f64::NAN),
+            frequency_hz: c.psd.frequency_hz.clone(),
+            density: c.psd.density.clone(),
+            rms: c.rms,
+            max_abs: c.max_abs.unwrap_or(f64::NAN),
             ride_max: (
-                number(result, &format!("{c}/ride_band/max_density_frequency_hz"))?,
-                number(result, &format!("{c}/ride_band/max_density"))?,
+                c.ride_band.max_density_frequency_hz.ok_or_else(|| {
+                    ReportError::missing(format!("{name} has no density in the ride band"))
+                })?,
+                c.ride_band.max_density,
             ),
         })
     }
@@ -511,34 +544,29 @@ impl Channel {
 }
 
 /// A tone of a spectral result: (amplitude, power) of `channel` at the source's frequency.
-fn tone(result: &Value, channel: &str, source: &str) -> Result<(f64, f64, f64), String> {
-    let tones = result
-        .pointer(&format!("/channels/{channel}/tones"))
-        .and_then(Value::as_array)
-        .ok_or("spectral result without tones")?;
-    let t = tones
+fn tone(result: &RunResult, name: &str, source: &str) -> Result<(f64, f64, f64), ReportError> {
+    let t = channel(result, name)?
+        .tones
         .iter()
-        .find(|t| t["source"] == source)
-        .ok_or_else(|| format!("no {source} tone"))?;
-    Ok((
-        number(t, "/frequency_hz")?,
-        number(t, "/amplitude")?,
-        number(t, "/power")?,
-    ))
+        .flatten()
+        .find(|t| t.source == source)
+        .ok_or_else(|| ReportError::missing(format!("no {source} tone in {name}")))?;
+    Ok((t.frequency_hz, t.amplitude, t.power))
 }
 
 // ---------------------------------------------------------------------------------------------
 // Fig. 2: the grade-D road
 // ---------------------------------------------------------------------------------------------
 
-fn fig2_road(out: &mut Output) -> Result<(), String> {
-    let s = preset(PRESET_ROAD, json!({}))?;
+fn fig2_road(out: &mut Output) -> Result<(), ReportError> {
+    let s = preset_as_is(PRESET_ROAD)?;
     let p = s.model_parameters();
-    let road = Road::from_parameters(&p).ok_or("the preset has no road")?;
+    let road =
+        Road::from_parameters(&p).ok_or_else(|| ReportError::missing("the preset has no road"))?;
     let random = road
         .random
         .as_ref()
-        .ok_or("the preset has no random road")?;
+        .ok_or_else(|| ReportError::missing("the preset has no random road"))?;
     let fs = s.sample_rate_hz;
     let (mut q1, mut q2) = (Vec::new(), Vec::new());
     for k in 0..=s.steps() {
@@ -558,8 +586,8 @@ fn fig2_road(out: &mut Output) -> Result<(), String> {
         segment_length: ROAD_PSD_SEGMENT,
         overlap: ROAD_PSD_SEGMENT / 2,
     };
-    let left = welch_psd(&random.left.grid_heights(), settings).map_err(|e| e.to_string())?;
-    let right = welch_psd(&random.right.grid_heights(), settings).map_err(|e| e.to_string())?;
+    let left = welch_psd(&random.left.grid_heights(), settings)?;
+    let right = welch_psd(&random.right.grid_heights(), settings)?;
     let dn = left.resolution_hz();
     let mut octave_ratios = Vec::new();
     for k in ROAD_OCTAVES {
@@ -590,7 +618,7 @@ fn fig2_road(out: &mut Output) -> Result<(), String> {
          per track spaced 1/16384 1/m. The history is q1(t) = q(u t) of the left track \
          (q2 on the right track is independent); the PSD is Welch's over the profile's whole \
          period (16384 m) in 512 m segments.",
-        s.grade,
+        s.grade.name(),
         val(gq),
         val(s.speed_kmh),
         val(p.road_n_min),
@@ -645,7 +673,7 @@ fn fig2_road(out: &mut Output) -> Result<(), String> {
         Chart::new(
             format!(
                 "Fig. 2, ours: grade-{} road at {} km/h under the front wheels (seed {})",
-                s.grade,
+                s.grade.name(),
                 val(s.speed_kmh),
                 s.seed
             ),
@@ -675,7 +703,7 @@ fn fig2_road(out: &mut Output) -> Result<(), String> {
         Chart::new(
             format!(
                 "Road PSD (Welch, whole period) against grade {}'s Sq(n)",
-                s.grade
+                s.grade.name()
             ),
             Axis::log("spatial frequency n [1/m]").range(0.005, 5.0),
             Axis::log("Sq(n) [m³]").range(1e-8, 1.0),
@@ -711,10 +739,11 @@ fn fig2_road(out: &mut Output) -> Result<(), String> {
 // Fig. 3: the grade-B road with two blocks
 // ---------------------------------------------------------------------------------------------
 
-fn fig3_block_road(out: &mut Output) -> Result<(), String> {
-    let s = preset(PRESET_BLOCKS, json!({}))?;
+fn fig3_block_road(out: &mut Output) -> Result<(), ReportError> {
+    let s = preset_as_is(PRESET_BLOCKS)?;
     let p = s.model_parameters();
-    let road = Road::from_parameters(&p).ok_or("the preset has no road")?;
+    let road =
+        Road::from_parameters(&p).ok_or_else(|| ReportError::missing("the preset has no road"))?;
     let fs = s.sample_rate_hz;
     let mut q = [Vec::new(), Vec::new(), Vec::new()];
     for k in 0..=s.steps() {
@@ -740,7 +769,7 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
         "Preset `{PRESET_BLOCKS}`: grade {} at {} km/h, seed {}, blocks across both tracks with \
          raised-cosine edges of {} m. The paper gives the heights and the spacing only; the \
          positions, flat tops and edges are ours (MODEL.md).",
-        s.grade,
+        s.grade.name(),
         val(s.speed_kmh),
         s.seed,
         val(s.block_edge.unwrap_or(0.0))
@@ -752,8 +781,8 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
             "{} m and {} m high, starts {} m apart, flat tops {} m",
             val(s.blocks[0].height),
             val(s.blocks[1].height),
-            val(s.blocks[1].position - s.blocks[0].position),
-            val(s.blocks[0].length)
+            val(position(&s.blocks[1]) - position(&s.blocks[0])),
+            val(top_length(&s.blocks[0]))
         ),
         "by construction",
         "the preset's blocks",
@@ -772,7 +801,7 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
     for (k, b) in s.blocks.iter().enumerate() {
         let times: Vec<String> = axles
             .iter()
-            .map(|(name, d)| format!("{name} {} s", num_digits(arrival(b.position, *d), 3)))
+            .map(|(name, d)| format!("{name} {} s", num_digits(arrival(position(b), *d), 3)))
             .collect();
         let paper_t = [stated::FLUCTUATION_S.0, stated::FLUCTUATION_S.1][k];
         rows.push(row(
@@ -798,7 +827,7 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
     let mut chart = Chart::new(
         format!(
             "Fig. 3, ours: grade-{} road with two blocks at {} km/h, left track",
-            s.grade,
+            s.grade.name(),
             val(s.speed_kmh)
         ),
         Axis::linear("time [s]"),
@@ -809,7 +838,7 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
     .series(Series::new("q5, rear left", points(&q[2])).dash(Dash::Dotted));
     for (k, b) in s.blocks.iter().enumerate() {
         chart = chart.mark(Mark::Vertical {
-            x: arrival(b.position, 0.0),
+            x: arrival(position(b), 0.0),
             label: format!("block {}, front axle", k + 1),
         });
     }
@@ -823,7 +852,7 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
         "yes, by construction",
         &format!(
             "the paper's heights, spacing and speed; it gives no block shape (ours: {} m tops, {} m raised-cosine edges)",
-            val(s.blocks[0].length),
+            val(top_length(&s.blocks[0])),
             val(s.block_edge.unwrap_or(0.0))
         ),
     );
@@ -834,25 +863,36 @@ fn fig3_block_road(out: &mut Output) -> Result<(), String> {
 // Fig. 4, 5 and 7–9: the grade-D road at 30 km/h, with and without the engine and motors
 // ---------------------------------------------------------------------------------------------
 
-fn random_road_sections(out: &mut Output) -> Result<(), String> {
-    let compare_s = preset(
-        PRESET_COMPARE,
-        json!({"outputs": ["a_cab"], "time_series": {"rate_hz": scenario::DEFAULT_SAMPLE_RATE_HZ}}),
-    )?;
-    let compare = run(&compare_s)?;
-    let coupled = Channel::of(&compare["coupled"], "a_cab")?;
-    let road_only = Channel::of(&compare["road_only"], "a_cab")?;
-    let spectral_s = preset(
-        PRESET_ROAD,
-        json!({"method": "spectral", "time_series": null, "outputs": ["a_cab"]}),
-    )?;
-    let spectral = run(&spectral_s)?;
+fn random_road_sections(out: &mut Output) -> Result<(), ReportError> {
+    let compare_s = preset(PRESET_COMPARE, |s| {
+        s.outputs = vec!["a_cab".into()];
+        s.time_series = full_series();
+    })?;
+    let compare = run_compare(PRESET_COMPARE, &compare_s)?;
+    let coupled = Channel::of(&compare.coupled, "a_cab")?;
+    let road_only = Channel::of(&compare.road_only, "a_cab")?;
+    let spectral_s = preset(PRESET_ROAD, |s| {
+        s.method = Method::Spectral;
+        s.time_series = None;
+        s.outputs = vec!["a_cab".into()];
+    })?;
+    let spectral = run_one(PRESET_ROAD, &spectral_s)?;
     let exact = Channel::of(&spectral, "a_cab")?;
     let (f_engine, engine_amplitude, engine_power) = tone(&spectral, "a_cab", "engine")?;
     let (f_motor, motor_amplitude, motor_power) = tone(&spectral, "a_cab", "motors")?;
-    let exact_ride_rms = number(&spectral, "/channels/a_cab/ride_band/rms")?;
+    let exact_ride_rms = channel(&spectral, "a_cab")?
+        .ride_band
+        .rms
+        .ok_or_else(|| ReportError::missing("the exact PSD has no ride-band RMS"))?;
     let df = coupled.resolution_hz();
-    let segments = number(&compare, "/coupled/channels/a_cab/psd/settings/segments")?;
+    let segments = match channel(&compare.coupled, "a_cab")?.psd.settings {
+        PsdSettings::Welch { segments, .. } => segments as f64,
+        PsdSettings::Spectral { .. } => {
+            return Err(ReportError::missing(
+                "the compare's PSD is no Welch estimate",
+            ))
+        }
+    };
 
     let fs = coupled.rate_hz;
     let startup = |c: &Channel| max_abs_in(&c.history, fs, 0.0, stated::STARTUP_END_S);
@@ -873,12 +913,12 @@ fn random_road_sections(out: &mut Output) -> Result<(), String> {
          without. The Welch PSD averages {} segments of {} s ({} Hz resolution). The exact PSD \
          is preset `{PRESET_ROAD}` with `method: spectral`.",
         val(fs),
-        compare_s.grade,
+        compare_s.grade.name(),
         val(compare_s.speed_kmh),
         compare_s.seed,
         val(compare_s.duration_s),
         val(compare_s.sample_rate_hz),
-        val(compare_s.settle_s),
+        val(compare_s.settle_s()),
         val(compare_s.engine.speed_rpm),
         val(compare_s.engine.force),
         val(f_engine),
@@ -910,7 +950,7 @@ fn random_road_sections(out: &mut Output) -> Result<(), String> {
                 "{} m/s² in 1–10 s; {} m/s² in {}–{} s (RMS {})",
                 num(early_c.0),
                 num(coupled.max_abs),
-                val(compare_s.settle_s),
+                val(compare_s.settle_s()),
                 val(compare_s.duration_s),
                 num(coupled.rms)
             ),
@@ -927,7 +967,7 @@ fn random_road_sections(out: &mut Output) -> Result<(), String> {
                 "{} m/s² in 1–10 s; {} m/s² in {}–{} s (RMS {}, crest factor {})",
                 num(early_r.0),
                 num(road_only.max_abs),
-                val(compare_s.settle_s),
+                val(compare_s.settle_s()),
                 val(compare_s.duration_s),
                 num(road_only.rms),
                 num_digits(crest_r, 3)
@@ -1011,7 +1051,7 @@ fn random_road_sections(out: &mut Output) -> Result<(), String> {
             &verdict(exact.ride_max.1, stated::PSD_MAX_ROAD_ONLY),
             &format!(
                 "calibrated (MODEL.md); the Welch estimate of one {} s record is {} the exact value (a {}-segment average scatters by about ±{} %)",
-                val(compare_s.duration_s - compare_s.settle_s),
+                val(compare_s.duration_s - compare_s.settle_s()),
                 ratio(road_only.ride_max.1, exact.ride_max.1),
                 segments,
                 num_digits(100.0 / segments.sqrt(), 2)
@@ -1265,16 +1305,20 @@ fn random_road_sections(out: &mut Output) -> Result<(), String> {
 // Table 1 and Fig. 10–12: the two-block test
 // ---------------------------------------------------------------------------------------------
 
-fn block_sections(out: &mut Output) -> Result<(), String> {
-    let series = json!({"time_series": {"rate_hz": scenario::DEFAULT_SAMPLE_RATE_HZ}});
-    let off = json!({"time_series": {"rate_hz": scenario::DEFAULT_SAMPLE_RATE_HZ},
-                     "engine": {"on": false}, "motors": {"on": false}});
-    let mut wide = off.clone();
-    wide["block_edge"] = json!(WIDE_BLOCK_EDGE_M);
-    let s = preset(PRESET_BLOCKS, series)?;
-    let full = run(&s)?;
-    let road = run(&preset(PRESET_BLOCKS, off)?)?;
-    let wide = run(&preset(PRESET_BLOCKS, wide)?)?;
+fn block_sections(out: &mut Output) -> Result<(), ReportError> {
+    let off = |s: &mut Scenario| {
+        s.time_series = full_series();
+        s.engine.on = Some(false);
+        s.motors.on = Some(false);
+    };
+    let s = preset(PRESET_BLOCKS, |s| s.time_series = full_series())?;
+    let full = run_one(PRESET_BLOCKS, &s)?;
+    let road = run_one(PRESET_BLOCKS, &preset(PRESET_BLOCKS, off)?)?;
+    let wide = preset(PRESET_BLOCKS, |s| {
+        off(s);
+        s.block_edge = Some(WIDE_BLOCK_EDGE_M);
+    })?;
+    let wide = run_one(PRESET_BLOCKS, &wide)?;
     let p = s.model_parameters();
 
     // Table 1
@@ -1287,15 +1331,15 @@ fn block_sections(out: &mut Output) -> Result<(), String> {
          (the parameter `block_edge`, because a tyre's contact patch envelopes a block's edge \
          that a point contact follows exactly, and the paper gives no block shape). The paper \
          prints the unit as m/s; m/s² is meant.",
-        s.grade,
+        s.grade.name(),
         val(s.speed_kmh),
-        val(s.settle_s),
+        val(s.settle_s()),
         val(s.duration_s),
-        val(s.settle_s),
+        val(s.settle_s()),
         val(WIDE_BLOCK_EDGE_M),
         val(s.block_edge.unwrap_or(0.0)),
     ));
-    let rms_of = |r: &Value, c: &str| number(r, &format!("/channels/{c}/rms"));
+    let rms_of = |r: &RunResult, c: &str| channel(r, c).map(|c| c.rms);
     let mut rows = Vec::new();
     for (point, channel, test, simulated) in stated::TABLE_1 {
         rows.push([
@@ -1372,7 +1416,7 @@ fn block_sections(out: &mut Output) -> Result<(), String> {
     let cab = Channel::of(&full, "a_cab")?;
     let cab_road = Channel::of(&road, "a_cab")?;
     let fs = cab.rate_hz;
-    let arrivals: Vec<f64> = s.blocks.iter().map(|b| b.position / p.speed).collect();
+    let arrivals: Vec<f64> = s.blocks.iter().map(|b| position(b) / p.speed).collect();
     // Each fluctuation: from just before its block reaches the front axle to just before the
     // next one does (the block-2 window runs to the end).
     let window = |k: usize| {
@@ -1650,11 +1694,11 @@ fn mode_shapes(v: &Vehicle) -> Vec<(f64, Vec<(usize, f64)>)> {
     modes
 }
 
-fn modes_section(out: &mut Output) -> Result<(), String> {
+fn modes_section(out: &mut Output) -> Result<(), ReportError> {
     let p = Parameters::default();
-    let v = Vehicle::new(&p).map_err(|e| e.to_string())?;
+    let v = Vehicle::new(&p)?;
     let f = natural_frequencies(&v);
-    let space = StateSpace::new(&p).map_err(|e| e.to_string())?;
+    let space = StateSpace::new(&p)?;
     let damped = damped_modes(&space);
     let shapes = mode_shapes(&v);
     out.heading("Modes of the default vehicle");
@@ -1708,24 +1752,24 @@ fn modes_section(out: &mut Output) -> Result<(), String> {
     Ok(())
 }
 
-fn sweep_section(out: &mut Output) -> Result<(), String> {
-    let s = preset(PRESET_ROAD, json!({}))?;
+fn sweep_section(out: &mut Output) -> Result<(), ReportError> {
+    let s = preset_as_is(PRESET_ROAD)?;
     let base = s.model_parameters();
-    let cab = output_index("a_cab").ok_or("no a_cab output")?;
+    let cab = output_index("a_cab").ok_or_else(|| ReportError::missing("no a_cab output"))?;
     let (lo, hi, step) = SWEEP_GRID_HZ;
     let grid: Vec<f64> = (0..=((hi - lo) / step).round() as usize)
         .map(|k| lo + k as f64 * step)
         .collect();
     let gq = grade_gq_n0(base.road_grade);
-    let cab_psd = |front: f64, tyre: f64| -> Result<Vec<f64>, String> {
+    let cab_psd = |front: f64, tyre: f64| -> Result<Vec<f64>, ReportError> {
         let mut p = base;
         for (name, value) in [("K1", front), ("K2", front)] {
-            p.set(name, value).map_err(|e| e.to_string())?;
+            p.set(name, value)?;
         }
         for i in 7..=12 {
-            p.set(&format!("K{i}"), tyre).map_err(|e| e.to_string())?;
+            p.set(&format!("K{i}"), tyre)?;
         }
-        let space = StateSpace::new(&p).map_err(|e| e.to_string())?;
+        let space = StateSpace::new(&p)?;
         let psd = road_response_psd(
             &space,
             |n| road_psd(gq, n, p.road_n_min, p.road_n_max),
@@ -1794,7 +1838,7 @@ fn sweep_section(out: &mut Output) -> Result<(), String> {
          K7–K12 are varied around the defaults ({} kN/m, {} MN/m), everything else as default. \
          Each cell: the body peak (the highest local maximum in {}–{} Hz, bounce with pitch) \
          and its density, (m/s²)²/Hz, and the highest peak of all where it lies elsewhere.",
-        s.grade,
+        s.grade.name(),
         val(s.speed_kmh),
         val(step),
         val(lo),
@@ -1806,8 +1850,7 @@ fn sweep_section(out: &mut Output) -> Result<(), String> {
     ));
     let mut header = vec!["front spring \\ tyres".to_string()];
     header.extend(SWEEP_TYRE.iter().map(|t| format!("{} MN/m", val(t / 1e6))));
-    let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    let header: [&str; 6] = header.try_into().map_err(|_| "sweep header")?;
+    let header: [&str; 6] = std::array::from_fn(|i| header[i].as_str());
     let rows: Vec<[String; 6]> = table
         .into_iter()
         .map(|r| r.try_into().expect("six cells"))

@@ -17,8 +17,9 @@
 //! labelled in the linear one.
 
 use crate::chart::{self, Axis, Chart, Mark, Series, Shade};
-use crate::scenario::time_series_columns;
-use serde_json::Value;
+use agrivib_scenarios::{
+    time_series_columns, ChannelResult, Grade, Kind, Method, PsdSettings, RunResult, ScenarioResult,
+};
 
 const WIDTH: f64 = 900.0;
 const PANEL_HEIGHT: f64 = 320.0;
@@ -28,43 +29,38 @@ const LOG_DECADES: i32 = 8;
 const LABELLED_PEAKS: usize = 3;
 const COLOURS: [&str; 2] = ["#1f5fa8", "#d2691e"];
 
-/// One curve set: a result (or one side of a compare) and its label.
+/// One curve set: a run (or one side of a compare), its channel and its label.
 struct Side<'a> {
     label: &'static str,
-    result: &'a Value,
-    channel: &'a Value,
+    run: &'a RunResult,
+    channel: &'a ChannelResult,
 }
 
 /// SVG of a channel of a result: time history (if the result has it, or a note saying so),
 /// PSD linear and PSD log-log. `None` when the result has no such channel.
-pub fn channel_svg(result: &Value, channel: &str) -> Option<String> {
-    let sides: Vec<Side> = if result["kind"] == "compare" {
-        [("coupled", "coupled"), ("road only", "road_only")]
-            .iter()
-            .map(|(label, key)| Side {
-                label,
-                result: &result[*key],
-                channel: &result[*key]["channels"][channel],
-            })
-            .collect()
-    } else {
-        vec![Side {
-            label: "",
-            result,
-            channel: &result["channels"][channel],
-        }]
+pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
+    let runs: Vec<(&'static str, &RunResult)> = match result {
+        ScenarioResult::Compare(c) => vec![("coupled", &c.coupled), ("road only", &c.road_only)],
+        ScenarioResult::Run(r) => vec![("", r)],
     };
-    if sides.iter().any(|s| !s.channel.is_object()) {
-        return None;
-    }
-    let unit = sides[0].channel["unit"].as_str().unwrap_or("");
-    let scenario = &result["scenario"];
+    let sides: Vec<Side> = runs
+        .into_iter()
+        .map(|(label, run)| {
+            Some(Side {
+                label,
+                run,
+                channel: run.channels.get(channel)?,
+            })
+        })
+        .collect::<Option<_>>()?;
+    let unit = sides[0].channel.unit.as_str();
+    let scenario = result.scenario();
     let title = format!(
         "{channel} [{unit}]: {} ({} method), grade {}, {} km/h",
-        scenario["kind"].as_str().unwrap_or("?"),
-        scenario["method"].as_str().unwrap_or("?"),
-        scenario["grade"].as_str().unwrap_or("?"),
-        number(&scenario["speed_kmh"]),
+        kind_name(scenario.kind),
+        method_name(scenario.method),
+        grade_name(scenario.grade),
+        number(Some(scenario.speed_kmh)),
     );
     let legend: Vec<(&str, String)> = sides
         .iter()
@@ -77,9 +73,9 @@ pub fn channel_svg(result: &Value, channel: &str) -> Option<String> {
             };
             let line = format!(
                 "{name}rms {} {unit}, max |x| {}, weighted rms {}",
-                number(&s.channel["rms"]),
-                number(&s.channel["max_abs"]),
-                number(&s.channel["weighted_rms"])
+                number(Some(s.channel.rms)),
+                number(s.channel.max_abs),
+                number(s.channel.weighted_rms)
             );
             (COLOURS[i], line)
         })
@@ -92,11 +88,31 @@ pub fn channel_svg(result: &Value, channel: &str) -> Option<String> {
     Some(chart::stack(&panels, &title, &legend))
 }
 
+/// The names the documents use.
+fn kind_name(kind: Kind) -> &'static str {
+    match kind {
+        Kind::RandomRoad => "random_road",
+        Kind::BlockTest => "block_test",
+        Kind::Compare => "compare",
+    }
+}
+
+fn method_name(method: Method) -> &'static str {
+    match method {
+        Method::Time => "time",
+        Method::Spectral => "spectral",
+    }
+}
+
+fn grade_name(grade: Grade) -> &'static str {
+    grade.name()
+}
+
 fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
     let histories: Vec<Option<(f64, Vec<f64>)>> = sides
         .iter()
         .map(|s| {
-            let series = time_series_columns(s.result)?;
+            let series = time_series_columns(s.run)?;
             let (_, values) = series
                 .columns
                 .into_iter()
@@ -106,7 +122,7 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
         .collect();
     let y_title = format!("{channel}, {unit}");
     if histories.iter().all(Option::is_none) {
-        let note = if sides[0].result["method"] == "spectral" {
+        let note = if sides[0].run.method == Method::Spectral {
             "No time history: the spectral method does not simulate."
         } else {
             "No time history in this result: ask for one with \"time_series\": {\"rate_hz\": ...} in the scenario."
@@ -132,10 +148,7 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
         .fold(0.0_f64, |m, v| m.max(v.abs()))
         .max(1e-300);
     let limit = chart::tidy_limit(peak);
-    let settle = sides[0].result["analysis"]["settle_s"]
-        .as_f64()
-        .unwrap_or(0.0)
-        .min(duration);
+    let settle = sides[0].run.analysis.settle_s.min(duration);
     let x_title = if settle > 0.0 {
         "time from rest, s (shaded: settle time, left out of the statistics)"
     } else {
@@ -170,30 +183,32 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
 }
 
 fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
-    let curves: Vec<(Vec<f64>, Vec<f64>)> = sides
+    let curves: Vec<(&[f64], &[f64])> = sides
         .iter()
         .map(|s| {
-            let psd = &s.channel["psd"];
-            (numbers(&psd["frequency_hz"]), numbers(&psd["density"]))
+            let psd = &s.channel.psd;
+            (psd.frequency_hz.as_slice(), psd.density.as_slice())
         })
         .collect();
     let tones: Vec<Vec<(f64, f64)>> = sides
         .iter()
         .map(|s| {
-            s.channel["tones"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|t| Some((t["frequency_hz"].as_f64()?, t["power"].as_f64()?)))
-                        .collect()
-                })
-                .unwrap_or_default()
+            s.channel
+                .tones
+                .iter()
+                .flatten()
+                .map(|t| (t.frequency_hz, t.power))
+                .collect()
         })
         .collect();
-    let f_max = sides[0].channel["psd"]["settings"]["max_frequency_hz"]
-        .as_f64()
-        .or_else(|| curves[0].0.last().copied())
-        .unwrap_or(1.0);
+    let f_max = match &sides[0].channel.psd.settings {
+        PsdSettings::Welch {
+            max_frequency_hz, ..
+        }
+        | PsdSettings::Spectral {
+            max_frequency_hz, ..
+        } => *max_frequency_hz,
+    };
     let d_max = curves
         .iter()
         .flat_map(|(_, d)| d.iter())
@@ -227,7 +242,7 @@ fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
     };
     let (f_lo, f_hi) = x.range.unwrap_or((0.0, f_max));
     let mut chart = Chart::new(format!("PSD, {view}"), x, y).size(WIDTH, PANEL_HEIGHT);
-    for (i, (f, d)) in curves.iter().enumerate() {
+    for (i, &(f, d)) in curves.iter().enumerate() {
         let points: Vec<(f64, f64)> = f
             .iter()
             .zip(d)
@@ -254,13 +269,9 @@ fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
     }
     // The first side's peaks are labelled (a compare's sides share the road's peaks).
     if !log {
-        let peaks = sides[0].channel["peaks"]
-            .as_array()
-            .cloned()
-            .unwrap_or_default();
+        let peaks = sides[0].channel.peaks.iter();
         let peaks = peaks
-            .iter()
-            .filter_map(|p| Some((p["frequency_hz"].as_f64()?, p["density"].as_f64()?)))
+            .map(|p| (p.frequency_hz, p.density))
             .filter(|&(pf, _)| pf <= f_hi)
             .take(LABELLED_PEAKS);
         for (pf, pd) in peaks {
@@ -275,14 +286,9 @@ fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
     chart
 }
 
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(0.0)).collect())
-        .unwrap_or_default()
-}
-
-fn number(v: &Value) -> String {
-    match v.as_f64() {
+/// A statistic for the legend: up to four decimals, `n/a` when the channel has none.
+fn number(v: Option<f64>) -> String {
+    match v {
         Some(x) => {
             let s = format!("{x:.4}");
             s.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -308,26 +314,88 @@ fn short(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
+    use agrivib_scenarios::request::preset_scenario;
+    use agrivib_scenarios::result::{Analysis, CompareTimings, ExcitationFrequencies, Timings};
+    use agrivib_scenarios::{CompareResult, Peak, PsdResult, RideBand, SeriesFormat, TimeSeries};
+    use std::collections::BTreeMap;
 
-    fn result(with_series: bool) -> Value {
-        let mut r = json!({
-            "kind": "random_road",
-            "method": "time",
-            "scenario": {"kind": "random_road", "method": "time", "grade": "D", "speed_kmh": 30.0},
-            "analysis": {"settle_s": 1.0},
-            "channels": {"a_cab": {
-                "unit": "m/s2", "rms": 0.5, "max_abs": 1.5, "weighted_rms": 0.4,
-                "psd": {"frequency_hz": [0.0, 1.0, 2.0, 3.0], "density": [0.0, 0.2, 0.6, 0.1],
-                        "settings": {"max_frequency_hz": 3.0}},
-                "peaks": [{"frequency_hz": 2.0, "density": 0.6, "power": 0.6}]
-            }}
+    fn run(with_series: bool) -> RunResult {
+        let scenario = preset_scenario("paper-random-road-d-30kmh").unwrap();
+        let channel = ChannelResult {
+            unit: "m/s2".into(),
+            rms: 0.5,
+            max_abs: Some(1.5),
+            crest_factor: Some(3.0),
+            weighted_rms: Some(0.4),
+            vdv: None,
+            mtvv: None,
+            comfort: None,
+            ride_band: RideBand {
+                low_hz: 0.5,
+                high_hz: 20.0,
+                rms: Some(0.5),
+                max_density: 0.6,
+                max_density_frequency_hz: Some(2.0),
+            },
+            psd: PsdResult {
+                frequency_hz: vec![0.0, 1.0, 2.0, 3.0],
+                density: vec![0.0, 0.2, 0.6, 0.1],
+                settings: PsdSettings::Spectral {
+                    sample_rate_hz: 8.0,
+                    segment_length: 8,
+                    resolution_hz: 1.0,
+                    max_frequency_hz: 3.0,
+                },
+            },
+            peaks: vec![Peak {
+                frequency_hz: 2.0,
+                density: 0.6,
+                power: 0.6,
+            }],
+            tones: None,
+        };
+        let time_series = with_series.then(|| TimeSeries {
+            format: SeriesFormat::Json,
+            rate_hz: 10.0,
+            decimation: 1,
+            start_s: 0.0,
+            samples: 5,
+            channels: Some(BTreeMap::from([(
+                "a_cab".to_string(),
+                vec![0.0, 1.0, -1.5, 0.5, 0.2],
+            )])),
+            csv: None,
         });
-        if with_series {
-            r["time_series"] =
-                json!({"rate_hz": 10.0, "channels": {"a_cab": [0.0, 1.0, -1.5, 0.5, 0.2]}});
+        RunResult {
+            version: "test".into(),
+            kind: Kind::RandomRoad,
+            method: Method::Time,
+            scenario,
+            natural_frequencies_hz: vec![1.5],
+            excitation_frequencies_hz: ExcitationFrequencies {
+                engine: 37.5,
+                motor: 120.0,
+            },
+            analysis: Analysis {
+                sample_rate_hz: 10.0,
+                samples: 5,
+                settle_s: 1.0,
+                analysed_samples: 0,
+                analysed_duration_s: 0.0,
+            },
+            timings: Timings {
+                build_s: 0.0,
+                simulate_s: 0.0,
+                analyse_s: 0.0,
+                total_s: 0.0,
+            },
+            channels: BTreeMap::from([("a_cab".to_string(), channel)]),
+            time_series,
         }
-        r
+    }
+
+    fn result(with_series: bool) -> ScenarioResult {
+        ScenarioResult::Run(Box::new(run(with_series)))
     }
 
     #[test]
@@ -340,6 +408,7 @@ mod tests {
             "time, linear and log PSD"
         );
         assert!(svg.contains("2 Hz: 0.6"), "the peak is labelled");
+        assert!(svg.contains("a_cab [m/s2]: random_road (time method), grade D, 30 km/h"));
         let svg = channel_svg(&result(false), "a_cab").unwrap();
         assert!(svg.contains("No time history"));
         assert_eq!(svg.matches("<polyline").count(), 2);
@@ -348,11 +417,24 @@ mod tests {
 
     #[test]
     fn compare_draws_both_sides() {
-        let side = result(true);
-        let compare = json!({"kind": "compare", "scenario": side["scenario"], "coupled": side, "road_only": side});
+        let side = run(true);
+        let mut scenario = side.scenario.clone();
+        scenario.kind = Kind::Compare;
+        let compare = ScenarioResult::Compare(Box::new(CompareResult {
+            version: "test".into(),
+            kind: Kind::Compare,
+            method: Method::Time,
+            scenario,
+            natural_frequencies_hz: side.natural_frequencies_hz.clone(),
+            timings: CompareTimings { total_s: 0.0 },
+            ratio: BTreeMap::new(),
+            coupled: side.clone(),
+            road_only: side,
+        }));
         let svg = channel_svg(&compare, "a_cab").unwrap();
         assert_eq!(svg.matches("<polyline").count(), 6);
         assert!(svg.contains("coupled: rms") && svg.contains("road only: rms"));
+        assert!(svg.contains(": compare (time method)"));
     }
 
     #[test]
@@ -360,5 +442,7 @@ mod tests {
         assert_eq!(short(1e-6), "1e-6");
         assert_eq!(short(37.5), "37.5");
         assert_eq!(short(0.0), "0");
+        assert_eq!(number(None), "n/a");
+        assert_eq!(number(Some(0.25)), "0.25");
     }
 }
