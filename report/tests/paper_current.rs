@@ -57,8 +57,12 @@ fn the_committed_paper_report_is_what_generate_gives() {
         fresh,
         "docs/paper's files differ from the report's: {regenerate}"
     );
-    let texts = std::iter::once(("report.md", report.markdown.as_str()))
-        .chain(report.figures.iter().map(|(n, svg)| (n.as_str(), svg.as_str())));
+    let texts = std::iter::once(("report.md", report.markdown.as_str())).chain(
+        report
+            .figures
+            .iter()
+            .map(|(n, svg)| (n.as_str(), svg.as_str())),
+    );
     for (name, now) in texts {
         let committed = std::fs::read_to_string(dir.join(name)).unwrap();
         assert!(
@@ -85,9 +89,18 @@ fn write_replaces_the_report_and_leaves_other_files() {
     std::fs::write(dir.join("keep.txt"), "mine").unwrap();
     report.write(&dir).unwrap();
     assert!(!dir.join("stale.svg").exists(), "stale figures are deleted");
-    assert_eq!(std::fs::read_to_string(dir.join("keep.txt")).unwrap(), "mine");
-    assert_eq!(std::fs::read_to_string(dir.join("a.svg")).unwrap(), "<svg/>");
-    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), "# r\n");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("keep.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("a.svg")).unwrap(),
+        "<svg/>"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("report.md")).unwrap(),
+        "# r\n"
+    );
     let timings = std::fs::read_to_string(dir.join("timings.txt")).unwrap();
     assert!(timings.contains("one") && timings.contains("total"));
     let error = report.write(&dir.join("keep.txt")).unwrap_err();

@@ -1,0 +1,219 @@
+//! The paper's presets run through the scenario engine, and the channels the sections read.
+
+use crate::ReportError;
+use agrivib_scenarios::limits::DEFAULT_SAMPLE_RATE_HZ;
+use agrivib_scenarios::request::preset_scenario;
+use agrivib_scenarios::{
+    time_series_columns, Block, CompareResult, ScenarioResult, SeriesFormat, TimeSeriesRequest,
+};
+use agrivib_scenarios::{RunResult, Scenario};
+
+pub(super) fn max_abs_in(x: &[f64], rate_hz: f64, from_s: f64, to_s: f64) -> (f64, f64) {
+    let (lo, hi) = (
+        (from_s * rate_hz).round() as usize,
+        ((to_s * rate_hz).round() as usize).min(x.len()),
+    );
+    let mut best = (0.0, from_s);
+    for (k, v) in x.iter().enumerate().take(hi).skip(lo) {
+        if v.abs() > best.0 {
+            best = (v.abs(), k as f64 / rate_hz);
+        }
+    }
+    best
+}
+
+/// A preset's scenario, changed by `change`, then validated (every default filled in).
+pub(super) fn preset(
+    name: &str,
+    change: impl FnOnce(&mut Scenario),
+) -> Result<Scenario, ReportError> {
+    let mut s = preset_scenario(name).ok_or_else(|| ReportError::Preset {
+        name: name.to_string(),
+        source: agrivib_scenarios::FieldError::new("preset", name, "unknown preset"),
+    })?;
+    change(&mut s);
+    s.validate().map_err(|source| ReportError::Preset {
+        name: name.to_string(),
+        source,
+    })?;
+    Ok(s)
+}
+
+/// The preset's scenario as it is.
+pub(super) fn preset_as_is(name: &str) -> Result<Scenario, ReportError> {
+    preset(name, |_| {})
+}
+
+/// A time series of every sample, as JSON arrays.
+pub(super) fn full_series() -> Option<TimeSeriesRequest> {
+    Some(TimeSeriesRequest {
+        rate_hz: Some(DEFAULT_SAMPLE_RATE_HZ),
+        format: SeriesFormat::Json,
+    })
+}
+
+pub(super) fn run(name: &str, s: &Scenario) -> Result<ScenarioResult, ReportError> {
+    agrivib_scenarios::run(s, &mut |_| true).map_err(|source| ReportError::Run {
+        name: name.to_string(),
+        source,
+    })
+}
+
+/// A `random_road` or `block_test` run of a preset's scenario.
+pub(super) fn run_one(name: &str, s: &Scenario) -> Result<RunResult, ReportError> {
+    match run(name, s)? {
+        ScenarioResult::Run(r) => Ok(*r),
+        ScenarioResult::Compare(_) => Err(ReportError::missing(format!(
+            "preset {name}: a compare result where one run was expected"
+        ))),
+    }
+}
+
+/// A `compare` run of a preset's scenario.
+pub(super) fn run_compare(name: &str, s: &Scenario) -> Result<CompareResult, ReportError> {
+    match run(name, s)? {
+        ScenarioResult::Compare(c) => Ok(*c),
+        ScenarioResult::Run(_) => Err(ReportError::missing(format!(
+            "preset {name}: one run where a compare result was expected"
+        ))),
+    }
+}
+
+/// A block's start, filled in by validation.
+pub(super) fn position(b: &Block) -> f64 {
+    b.position.expect("validate fills in the block positions")
+}
+
+/// A block's flat top, filled in by validation.
+pub(super) fn top_length(b: &Block) -> f64 {
+    b.length.expect("validate fills in the block lengths")
+}
+
+/// A channel's statistics.
+pub(super) fn channel<'a>(
+    r: &'a RunResult,
+    name: &str,
+) -> Result<&'a agrivib_scenarios::ChannelResult, ReportError> {
+    r.channels
+        .get(name)
+        .ok_or_else(|| ReportError::missing(format!("result has no channel {name}")))
+}
+
+/// One channel of a result: its history (from rest), PSD and statistics.
+pub(super) struct Channel {
+    pub(super) history: Vec<f64>,
+    pub(super) rate_hz: f64,
+    pub(super) frequency_hz: Vec<f64>,
+    pub(super) density: Vec<f64>,
+    pub(super) rms: f64,
+    pub(super) max_abs: f64,
+    pub(super) ride_max: (f64, f64),
+}
+
+impl Channel {
+    pub(super) fn of(result: &RunResult, name: &str) -> Result<Channel, ReportError> {
+        let c = channel(result, name)?;
+        let (history, rate_hz) = match time_series_columns(result) {
+            Some(ts) => (
+                ts.columns
+                    .into_iter()
+                    .find(|(n, _)| n == name)
+                    .map(|(_, v)| v)
+                    .unwrap_or_default(),
+                ts.rate_hz,
+            ),
+            None => (Vec::new(), 0.0),
+        };
+        Ok(Channel {
+            history,
+            rate_hz,
+            frequency_hz: c.psd.frequency_hz.clone(),
+            density: c.psd.density.clone(),
+            rms: c.rms,
+            max_abs: c.max_abs.unwrap_or(f64::NAN),
+            ride_max: (
+                c.ride_band.max_density_frequency_hz.ok_or_else(|| {
+                    ReportError::missing(format!("{name} has no density in the ride band"))
+                })?,
+                c.ride_band.max_density,
+            ),
+        })
+    }
+
+    pub(super) fn resolution_hz(&self) -> f64 {
+        self.frequency_hz[1] - self.frequency_hz[0]
+    }
+
+    /// Density at the bin nearest `f`.
+    pub(super) fn density_at(&self, f: f64) -> f64 {
+        let k = (f / self.resolution_hz()).round() as usize;
+        self.density.get(k).copied().unwrap_or(f64::NAN)
+    }
+
+    /// `Σ density · df` over the bins in `[lo, hi)`.
+    pub(super) fn band(&self, lo: f64, hi: f64) -> f64 {
+        self.frequency_hz
+            .iter()
+            .zip(&self.density)
+            .filter(|(&f, _)| f >= lo && f < hi)
+            .map(|(_, d)| d)
+            .sum::<f64>()
+            * self.resolution_hz()
+    }
+
+    pub(super) fn psd_points(&self, lo: f64, hi: f64) -> Vec<(f64, f64)> {
+        self.frequency_hz
+            .iter()
+            .zip(&self.density)
+            .filter(|(&f, _)| f >= lo && f <= hi)
+            .map(|(&f, &d)| (f, d))
+            .collect()
+    }
+
+    pub(super) fn history_points(&self, to_s: f64) -> Vec<(f64, f64)> {
+        let n = ((to_s * self.rate_hz).round() as usize + 1).min(self.history.len());
+        (0..n)
+            .map(|k| (k as f64 / self.rate_hz, self.history[k]))
+            .collect()
+    }
+
+    /// The highest local maxima of the density in `[lo, hi]`, highest first.
+    pub(super) fn local_peaks(&self, lo: f64, hi: f64, count: usize) -> Vec<(f64, f64)> {
+        let d = &self.density;
+        let mut peaks: Vec<(f64, f64)> = (1..d.len() - 1)
+            .filter(|&k| d[k] > d[k - 1] && d[k] >= d[k + 1])
+            .map(|k| (self.frequency_hz[k], d[k]))
+            .filter(|&(f, _)| f >= lo && f <= hi)
+            .collect();
+        peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+        peaks.truncate(count);
+        peaks
+    }
+}
+
+/// A tone of a spectral result: (amplitude, power) of `channel` at the source's frequency.
+pub(super) fn tone(
+    result: &RunResult,
+    name: &str,
+    source: &str,
+) -> Result<(f64, f64, f64), ReportError> {
+    let t = channel(result, name)?
+        .tones
+        .iter()
+        .flatten()
+        .find(|t| t.source == source)
+        .ok_or_else(|| ReportError::missing(format!("no {source} tone in {name}")))?;
+    Ok((t.frequency_hz, t.amplitude, t.power))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_window_maximum_reports_value_and_time() {
+        let x = [0.0, 1.0, -3.0, 2.0];
+        assert_eq!(max_abs_in(&x, 1.0, 0.0, 4.0), (3.0, 2.0));
+        assert_eq!(max_abs_in(&x, 1.0, 3.0, 4.0), (2.0, 3.0));
+    }
+}
