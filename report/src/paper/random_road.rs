@@ -6,39 +6,92 @@ use super::{stated, Output};
 use super::{HISTORY_SHOWN_S, PRESET_COMPARE, PRESET_ROAD};
 use crate::chart::{Axis, Chart, Dash, Mark, Series};
 use crate::ReportError;
-use agrivib_scenarios::{Method, PsdSettings};
+use agrivib_scenarios::{Method, PsdSettings, Scenario};
+
+/// The runs of Fig. 4–9 and what the sections read of them.
+struct Runs {
+    /// The compare preset, cut to `a_cab` with its history kept.
+    s: Scenario,
+    coupled: Channel,
+    road_only: Channel,
+    /// The exact PSD: the road preset by the spectral method.
+    exact: Channel,
+    /// (frequency, amplitude, power) of the engine's and the motors' tones at the cab, exact.
+    engine: (f64, f64, f64),
+    motor: (f64, f64, f64),
+    exact_ride_rms: f64,
+    /// Resolution and segment count of the Welch estimates.
+    df: f64,
+    segments: f64,
+}
+
+impl Runs {
+    fn new() -> Result<Runs, ReportError> {
+        let compare_s = preset(PRESET_COMPARE, |s| {
+            s.outputs = vec!["a_cab".into()];
+            s.time_series = full_series();
+        })?;
+        let compare = run_compare(PRESET_COMPARE, &compare_s)?;
+        let coupled = Channel::of(&compare.coupled, "a_cab")?;
+        let road_only = Channel::of(&compare.road_only, "a_cab")?;
+        let spectral_s = preset(PRESET_ROAD, |s| {
+            s.method = Method::Spectral;
+            s.time_series = None;
+            s.outputs = vec!["a_cab".into()];
+        })?;
+        let spectral = run_one(PRESET_ROAD, &spectral_s)?;
+        let exact = Channel::of(&spectral, "a_cab")?;
+        let (f_engine, engine_amplitude, engine_power) = tone(&spectral, "a_cab", "engine")?;
+        let (f_motor, motor_amplitude, motor_power) = tone(&spectral, "a_cab", "motors")?;
+        let exact_ride_rms = channel(&spectral, "a_cab")?
+            .ride_band
+            .rms
+            .ok_or_else(|| ReportError::missing("the exact PSD has no ride-band RMS"))?;
+        let df = coupled.resolution_hz();
+        let segments = match channel(&compare.coupled, "a_cab")?.psd.settings {
+            PsdSettings::Welch { segments, .. } => segments as f64,
+            PsdSettings::Spectral { .. } => {
+                return Err(ReportError::missing(
+                    "the compare's PSD is no Welch estimate",
+                ))
+            }
+        };
+        Ok(Runs {
+            s: compare_s,
+            coupled,
+            road_only,
+            exact,
+            engine: (f_engine, engine_amplitude, engine_power),
+            motor: (f_motor, motor_amplitude, motor_power),
+            exact_ride_rms,
+            df,
+            segments,
+        })
+    }
+}
 
 pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> {
-    let compare_s = preset(PRESET_COMPARE, |s| {
-        s.outputs = vec!["a_cab".into()];
-        s.time_series = full_series();
-    })?;
-    let compare = run_compare(PRESET_COMPARE, &compare_s)?;
-    let coupled = Channel::of(&compare.coupled, "a_cab")?;
-    let road_only = Channel::of(&compare.road_only, "a_cab")?;
-    let spectral_s = preset(PRESET_ROAD, |s| {
-        s.method = Method::Spectral;
-        s.time_series = None;
-        s.outputs = vec!["a_cab".into()];
-    })?;
-    let spectral = run_one(PRESET_ROAD, &spectral_s)?;
-    let exact = Channel::of(&spectral, "a_cab")?;
-    let (f_engine, engine_amplitude, engine_power) = tone(&spectral, "a_cab", "engine")?;
-    let (f_motor, motor_amplitude, motor_power) = tone(&spectral, "a_cab", "motors")?;
-    let exact_ride_rms = channel(&spectral, "a_cab")?
-        .ride_band
-        .rms
-        .ok_or_else(|| ReportError::missing("the exact PSD has no ride-band RMS"))?;
-    let df = coupled.resolution_hz();
-    let segments = match channel(&compare.coupled, "a_cab")?.psd.settings {
-        PsdSettings::Welch { segments, .. } => segments as f64,
-        PsdSettings::Spectral { .. } => {
-            return Err(ReportError::missing(
-                "the compare's PSD is no Welch estimate",
-            ))
-        }
-    };
+    let r = Runs::new()?;
+    fig4(out, &r);
+    fig4_figures(out, &r);
+    fig5(out, &r);
+    fig5_figures(out, &r);
+    fig7_8(out, &r);
+    fig9(out, &r);
+    Ok(())
+}
 
+/// Fig. 4: the start-up and steady maxima of the cab acceleration, with and without.
+fn fig4(out: &mut Output, r: &Runs) {
+    let compare_s = &r.s;
+    let coupled = &r.coupled;
+    let road_only = &r.road_only;
+    let exact = &r.exact;
+    let (f_engine, ..) = r.engine;
+    let (f_motor, motor_amplitude, _) = r.motor;
+    let exact_ride_rms = r.exact_ride_rms;
+    let df = r.df;
+    let segments = r.segments;
     let fs = coupled.rate_hz;
     let startup = |c: &Channel| max_abs_in(&c.history, fs, 0.0, stated::STARTUP_END_S);
     let early_steady =
@@ -49,7 +102,6 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
     // What the paper's own PSD implies: our exact ride-band RMS scaled to its 0.6 maximum.
     let paper_psd_rms = exact_ride_rms * (stated::PSD_MAX_ROAD_ONLY / exact.ride_max.1).sqrt();
 
-    // Fig. 4
     out.heading("Fig. 4 and 5: cab acceleration from rest, with and without the engine and motors");
     out.text(&format!(
         "Preset `{PRESET_COMPARE}` (outputs cut to `a_cab`, history kept at {} Hz): grade {}, \
@@ -125,6 +177,23 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
             ),
         ),
     ]);
+    out.summary(
+        "Fig. 4: cab acceleration from rest",
+        "no",
+        &format!(
+            "ours: start-up {} m/s², steady maxima {} (with) and {} m/s² (without) in 1–10 s, against 2.5, 0.5, 0.4: the paper's maxima are inconsistent with its PSD, and our in-phase 120 Hz motors add {} m/s² amplitude",
+            num_digits(startup_c.0, 3),
+            num_digits(early_c.0, 3),
+            num_digits(early_r.0, 3),
+            num_digits(motor_amplitude, 3)
+        ),
+    );
+}
+
+/// Fig. 4(a), (b): the cab histories from rest.
+fn fig4_figures(out: &mut Output, r: &Runs) {
+    let coupled = &r.coupled;
+    let road_only = &r.road_only;
     let history_chart = |title: &str, c: &Channel, marks: Vec<Mark>| {
         let mut chart = Chart::new(
             title,
@@ -166,8 +235,18 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
             ],
         ),
     );
+}
 
-    // Fig. 5
+/// Fig. 5: the cab PSD maxima and the tones.
+fn fig5(out: &mut Output, r: &Runs) {
+    let compare_s = &r.s;
+    let coupled = &r.coupled;
+    let road_only = &r.road_only;
+    let exact = &r.exact;
+    let (f_engine, engine_amplitude, engine_power) = r.engine;
+    let (f_motor, motor_amplitude, motor_power) = r.motor;
+    let df = r.df;
+    let segments = r.segments;
     let ratio_ride = coupled.ride_max.1 / road_only.ride_max.1;
     out.comparison(&[
         row(
@@ -237,6 +316,27 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
             "eq. 4: 2 × 1200 rpm × 3 pole pairs / 60; the six forces are in phase (MODEL.md: the upper bound of their effect)",
         ),
     ]);
+    out.summary(
+        "Fig. 5: cab PSD with and without the engine and motors",
+        if agrees(exact.ride_max.1, stated::PSD_MAX_ROAD_ONLY) {
+            "partly"
+        } else {
+            "no"
+        },
+        &format!(
+            "road-only maximum {} at {} Hz (exact; paper 0.6 near 2 Hz, calibrated); with the engine and motors ×{} (paper ×1.42: impossible in a linear model); spikes at 37.5 and 120 Hz as in the paper",
+            num_digits(exact.ride_max.1, 3),
+            hz(exact.ride_max.0),
+            num_digits(ratio_ride, 3)
+        ),
+    );
+}
+
+/// Fig. 5's figures: the cab PSD to 150 Hz and over the body modes.
+fn fig5_figures(out: &mut Output, r: &Runs) {
+    let coupled = &r.coupled;
+    let road_only = &r.road_only;
+    let exact = &r.exact;
     let paper_points = |coupled_label: &str, road_label: &str| {
         vec![
             Mark::Point {
@@ -299,33 +399,16 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
          engine and motors is impossible in a linear model driven by tones far above 2 Hz.",
         hz(exact.ride_max.0)
     ));
-    out.summary(
-        "Fig. 4: cab acceleration from rest",
-        "no",
-        &format!(
-            "ours: start-up {} m/s², steady maxima {} (with) and {} m/s² (without) in 1–10 s, against 2.5, 0.5, 0.4: the paper's maxima are inconsistent with its PSD, and our in-phase 120 Hz motors add {} m/s² amplitude",
-            num_digits(startup_c.0, 3),
-            num_digits(early_c.0, 3),
-            num_digits(early_r.0, 3),
-            num_digits(motor_amplitude, 3)
-        ),
-    );
-    out.summary(
-        "Fig. 5: cab PSD with and without the engine and motors",
-        if agrees(exact.ride_max.1, stated::PSD_MAX_ROAD_ONLY) {
-            "partly"
-        } else {
-            "no"
-        },
-        &format!(
-            "road-only maximum {} at {} Hz (exact; paper 0.6 near 2 Hz, calibrated); with the engine and motors ×{} (paper ×1.42: impossible in a linear model); spikes at 37.5 and 120 Hz as in the paper",
-            num_digits(exact.ride_max.1, 3),
-            hz(exact.ride_max.0),
-            num_digits(ratio_ride, 3)
-        ),
-    );
+}
 
-    // Fig. 7–9
+/// Fig. 7 and 8: the measured cab PSD against the coupled run.
+fn fig7_8(out: &mut Output, r: &Runs) {
+    let coupled = &r.coupled;
+    let road_only = &r.road_only;
+    let exact = &r.exact;
+    let (f_engine, _, engine_power) = r.engine;
+    let (f_motor, _, motor_power) = r.motor;
+    let df = r.df;
     let total = coupled.rms * coupled.rms;
     let band = coupled.band(stated::MEASURED_BAND_HZ.0, stated::MEASURED_BAND_HZ.1);
     let band_road = road_only.band(stated::MEASURED_BAND_HZ.0, stated::MEASURED_BAND_HZ.1);
@@ -400,6 +483,20 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
             "the rest is the 120 Hz tone",
         ),
     ]);
+    out.summary(
+        "Fig. 7–9: measured cab PSD",
+        "partly",
+        &format!(
+            "peak frequency {} Hz against 2 Hz, most power below 20 Hz, spikes at 37.5 and 120 Hz; our 120 Hz spike is far larger than the measured one (in-phase motors)",
+            hz(exact.ride_max.0)
+        ),
+    );
+}
+
+/// Fig. 9: the coupled cab PSD cut at 0.2 (m/s²)²/Hz.
+fn fig9(out: &mut Output, r: &Runs) {
+    let coupled = &r.coupled;
+    let (f_motor, ..) = r.motor;
     let mut chart = Chart::new(
         format!(
             "Fig. 9, ours: coupled cab PSD cut at 0.2 (ours at 120 Hz: {})",
@@ -435,13 +532,4 @@ pub(super) fn random_road_sections(out: &mut Output) -> Result<(), ReportError> 
         "Fig. 9, ours: coupled cab PSD cut at 0.2",
         chart,
     );
-    out.summary(
-        "Fig. 7–9: measured cab PSD",
-        "partly",
-        &format!(
-            "peak frequency {} Hz against 2 Hz, most power below 20 Hz, spikes at 37.5 and 120 Hz; our 120 Hz spike is far larger than the measured one (in-phase motors)",
-            hz(exact.ride_max.0)
-        ),
-    );
-    Ok(())
 }
