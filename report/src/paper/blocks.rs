@@ -6,6 +6,7 @@ use super::PRESET_BLOCKS;
 use super::{stated, Output};
 use crate::chart::{Axis, Chart, Dash, Mark, Series};
 use crate::ReportError;
+use agrivib_model::Parameters;
 use agrivib_scenarios::{RunResult, Scenario};
 
 /// A fluctuation's window opens this long before its block reaches the front axle, s (the
@@ -22,23 +23,110 @@ const DB_REFERENCES: [(f64, &str); 3] = [
     (1e-6, "1e-6 m/s² (ISO 1683)"),
 ];
 
-pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
-    let off = |s: &mut Scenario| {
-        s.time_series = full_series();
-        s.engine.on = Some(false);
-        s.motors.on = Some(false);
-    };
-    let s = preset(PRESET_BLOCKS, |s| s.time_series = full_series())?;
-    let full = run_one(PRESET_BLOCKS, &s)?;
-    let road = run_one(PRESET_BLOCKS, &preset(PRESET_BLOCKS, off)?)?;
-    let wide = preset(PRESET_BLOCKS, |s| {
-        off(s);
-        s.block_edge = Some(WIDE_BLOCK_EDGE_M);
-    })?;
-    let wide = run_one(PRESET_BLOCKS, &wide)?;
-    let p = s.model_parameters();
+/// The block preset's runs: as it is, with the engine and motors off, and that with wide
+/// block edges; each with its history kept.
+struct BlockRuns {
+    s: Scenario,
+    p: Parameters,
+    full: RunResult,
+    road: RunResult,
+    wide: RunResult,
+}
 
-    // Table 1
+impl BlockRuns {
+    fn new() -> Result<BlockRuns, ReportError> {
+        let off = |s: &mut Scenario| {
+            s.time_series = full_series();
+            s.engine.on = Some(false);
+            s.motors.on = Some(false);
+        };
+        let s = preset(PRESET_BLOCKS, |s| s.time_series = full_series())?;
+        let full = run_one(PRESET_BLOCKS, &s)?;
+        let road = run_one(PRESET_BLOCKS, &preset(PRESET_BLOCKS, off)?)?;
+        let wide = preset(PRESET_BLOCKS, |s| {
+            off(s);
+            s.block_edge = Some(WIDE_BLOCK_EDGE_M);
+        })?;
+        let wide = run_one(PRESET_BLOCKS, &wide)?;
+        let p = s.model_parameters();
+        Ok(BlockRuns {
+            s,
+            p,
+            full,
+            road,
+            wide,
+        })
+    }
+}
+
+/// The cab in the block test and its two fluctuations.
+struct Fluctuations {
+    cab: Channel,
+    cab_road: Channel,
+    /// When each block reaches the front axle, s.
+    arrivals: Vec<f64>,
+    /// (peak |a_cab|, time) of each fluctuation, with and without the engine and motors.
+    pk: Vec<(f64, f64)>,
+    pk_road: Vec<(f64, f64)>,
+}
+
+impl Fluctuations {
+    fn new(r: &BlockRuns) -> Result<Fluctuations, ReportError> {
+        let BlockRuns {
+            s, p, full, road, ..
+        } = r;
+        let cab = Channel::of(&full, "a_cab")?;
+        let cab_road = Channel::of(&road, "a_cab")?;
+        let fs = cab.rate_hz;
+        let arrivals: Vec<f64> = s.blocks.iter().map(|b| position(b) / p.speed).collect();
+        // Each fluctuation: from just before its block reaches the front axle to just before the
+        // next one does (the block-2 window runs to the end).
+        let window = |k: usize| {
+            let from = arrivals[k] - FLUCTUATION_LEAD_S;
+            let to = arrivals
+                .get(k + 1)
+                .map_or(s.duration_s, |t| t - FLUCTUATION_LEAD_S);
+            (from, to)
+        };
+        let peaks = |c: &Channel| -> Vec<(f64, f64)> {
+            (0..arrivals.len())
+                .map(|k| {
+                    let (a, b) = window(k);
+                    max_abs_in(&c.history, fs, a, b)
+                })
+                .collect()
+        };
+        let (pk, pk_road) = (peaks(&cab), peaks(&cab_road));
+        Ok(Fluctuations {
+            cab,
+            cab_road,
+            arrivals,
+            pk,
+            pk_road,
+        })
+    }
+}
+
+pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
+    let r = BlockRuns::new()?;
+    table1(out, &r)?;
+    let f = Fluctuations::new(&r)?;
+    fig10_11(out, &r, &f);
+    fig10_figure(out, &r, &f);
+    fig12(out, &f);
+    fig12_figure(out, &f);
+    Ok(())
+}
+
+/// Table 1: the RMS at the four points.
+fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
+    let BlockRuns {
+        s,
+        p,
+        full,
+        road,
+        wide,
+    } = r;
     out.heading("Table 1: RMS acceleration under the two-block test");
     out.text(&format!(
         "Preset `{PRESET_BLOCKS}` as it is (grade {}, {} km/h, engine and motors on at the paper's \
@@ -128,30 +216,18 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
             num(rms_of(&full, "a_motor_fl")?)
         ),
     );
+    Ok(())
+}
 
-    // Fig. 10, 11
-    let cab = Channel::of(&full, "a_cab")?;
-    let cab_road = Channel::of(&road, "a_cab")?;
-    let fs = cab.rate_hz;
-    let arrivals: Vec<f64> = s.blocks.iter().map(|b| position(b) / p.speed).collect();
-    // Each fluctuation: from just before its block reaches the front axle to just before the
-    // next one does (the block-2 window runs to the end).
-    let window = |k: usize| {
-        let from = arrivals[k] - FLUCTUATION_LEAD_S;
-        let to = arrivals
-            .get(k + 1)
-            .map_or(s.duration_s, |t| t - FLUCTUATION_LEAD_S);
-        (from, to)
-    };
-    let peaks = |c: &Channel| -> Vec<(f64, f64)> {
-        (0..arrivals.len())
-            .map(|k| {
-                let (a, b) = window(k);
-                max_abs_in(&c.history, fs, a, b)
-            })
-            .collect()
-    };
-    let (pk, pk_road) = (peaks(&cab), peaks(&cab_road));
+/// Fig. 10 and 11: the two fluctuations' times and peaks.
+fn fig10_11(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
+    let BlockRuns { s, p, .. } = r;
+    let Fluctuations {
+        arrivals,
+        pk,
+        pk_road,
+        ..
+    } = f;
     out.heading("Fig. 10–12: the two-block test, cab acceleration and PSD");
     let sim = stated::FLUCTUATION_PEAKS_SIMULATED;
     let test = stated::FLUCTUATION_PEAKS_TEST;
@@ -222,6 +298,24 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
             ),
         ),
     ]);
+    out.summary(
+        "Fig. 10–11: block-test history",
+        "partly",
+        &format!(
+            "two fluctuations whose peaks scale 1 : {} as the block heights (paper 1 : {}), but {}× the paper's peaks and 3.6 s apart, not the paper's 7.5 s (10 m at 10 km/h)",
+            num_digits(pk_road[1].0 / pk_road[0].0, 3),
+            num_digits(sim.1 / sim.0, 3),
+            num_digits(pk[0].0 / sim.0, 2)
+        ),
+    );
+}
+
+/// Fig. 10, ours: the cab history over the blocks, with the paper's peaks.
+fn fig10_figure(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
+    let s = &r.s;
+    let Fluctuations { cab, cab_road, .. } = f;
+    let sim = stated::FLUCTUATION_PEAKS_SIMULATED;
+    let test = stated::FLUCTUATION_PEAKS_TEST;
     let mut chart = Chart::new(
         "Fig. 10, ours: cab acceleration over the two blocks",
         Axis::linear("time [s]").range(0.0, s.duration_s),
@@ -260,8 +354,11 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
         "Fig. 10, ours: cab acceleration over the blocks",
         chart,
     );
+}
 
-    // Fig. 12
+/// Fig. 12: the cab PSD's peaks and the paper's dB levels.
+fn fig12(out: &mut Output, f: &Fluctuations) {
+    let cab = &f.cab;
     let top = cab.local_peaks(stated::FIG12_BAND_HZ.0, stated::FIG12_BAND_HZ.1, 3);
     let listed: Vec<String> = top
         .iter()
@@ -335,6 +432,22 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
         ],
         &db_rows,
     );
+    out.summary(
+        "Fig. 12: block-test cab PSD",
+        "partly",
+        &format!(
+            "a body peak at {} Hz (paper 1.75 measured, 1.98 simulated) but the highest at {} Hz; the paper's dB levels fit no reference",
+            top.iter()
+                .find(|(f, _)| *f < 3.0)
+                .map_or("n/a".to_string(), |(f, _)| hz(*f)),
+            hz(cab.ride_max.0)
+        ),
+    );
+}
+
+/// Fig. 12, ours: the cab PSD of the block test.
+fn fig12_figure(out: &mut Output, f: &Fluctuations) {
+    let Fluctuations { cab, cab_road, .. } = f;
     let mut chart = Chart::new(
         "Fig. 12, ours: cab PSD of the two-block test (Welch)",
         Axis::linear("frequency [Hz]").range(0.0, 10.0),
@@ -359,26 +472,4 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
         "Fig. 12, ours: cab PSD of the block test",
         chart,
     );
-    out.summary(
-        "Fig. 10–11: block-test history",
-        "partly",
-        &format!(
-            "two fluctuations whose peaks scale 1 : {} as the block heights (paper 1 : {}), but {}× the paper's peaks and 3.6 s apart, not the paper's 7.5 s (10 m at 10 km/h)",
-            num_digits(pk_road[1].0 / pk_road[0].0, 3),
-            num_digits(sim.1 / sim.0, 3),
-            num_digits(pk[0].0 / sim.0, 2)
-        ),
-    );
-    out.summary(
-        "Fig. 12: block-test cab PSD",
-        "partly",
-        &format!(
-            "a body peak at {} Hz (paper 1.75 measured, 1.98 simulated) but the highest at {} Hz; the paper's dB levels fit no reference",
-            top.iter()
-                .find(|(f, _)| *f < 3.0)
-                .map_or("n/a".to_string(), |(f, _)| hz(*f)),
-            hz(cab.ride_max.0)
-        ),
-    );
-    Ok(())
 }
