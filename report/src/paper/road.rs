@@ -6,8 +6,10 @@ use super::{stated, Output};
 use super::{AGREE_WITHIN, HISTORY_SHOWN_S, PRESET_BLOCKS, PRESET_ROAD};
 use crate::chart::{Axis, Chart, Dash, Mark, Series};
 use crate::ReportError;
-use agrivib_model::analysis::{rms, welch_psd, WelchSettings};
+use agrivib_model::analysis::{rms, welch_psd, Psd, WelchSettings};
 use agrivib_model::road::{grade_gq_n0, road_psd, Harmonics, Road, ROAD_GRID_STEP, ROAD_N0};
+use agrivib_model::Parameters;
+use agrivib_scenarios::Scenario;
 
 /// Welch segment of the road profile's spatial PSD, samples of the road grid (512 m: a
 /// resolution of 1/512 1/m resolves the grade's lowest octave with 8 bins).
@@ -19,60 +21,120 @@ const ROAD_OCTAVES: std::ops::RangeInclusive<i32> = -6..=0;
 // ---------------------------------------------------------------------------------------------
 // Fig. 2: the grade-D road
 // ---------------------------------------------------------------------------------------------
+/// The grade-D road of the road preset: the front wheels' history and the spatial PSD.
+struct Fig2 {
+    s: Scenario,
+    p: Parameters,
+    /// Road height under the front wheels from rest, m, at the sample rate.
+    q1: Vec<f64>,
+    q2: Vec<f64>,
+    gq: f64,
+    /// RMS height that Sq(n) over the band implies, m.
+    sigma: f64,
+    harmonics: Harmonics,
+    /// RMS height over the profile's period, m.
+    sigma_period: f64,
+    driven_m: f64,
+    left: Psd,
+    right: Psd,
+    /// (octave start, power estimate / theory).
+    octave_ratios: Vec<(f64, f64)>,
+    worst: f64,
+}
+
+impl Fig2 {
+    fn new() -> Result<Fig2, ReportError> {
+        let s = preset_as_is(PRESET_ROAD)?;
+        let p = s.model_parameters();
+        let road = Road::from_parameters(&p)
+            .ok_or_else(|| ReportError::missing("the preset has no road"))?;
+        let random = road
+            .random
+            .as_ref()
+            .ok_or_else(|| ReportError::missing("the preset has no random road"))?;
+        let fs = s.sample_rate_hz;
+        let (mut q1, mut q2) = (Vec::new(), Vec::new());
+        for k in 0..=s.steps() {
+            let (q, _) = road.wheel_inputs(k as f64 / fs);
+            q1.push(q[0]);
+            q2.push(q[1]);
+        }
+        let gq = grade_gq_n0(p.road_grade);
+        let sigma = (gq * ROAD_N0 * ROAD_N0 * (1.0 / p.road_n_min - 1.0 / p.road_n_max)).sqrt();
+        let harmonics = Harmonics::new(p.road_grade, s.seed, p.road_n_min, p.road_n_max);
+        let sigma_period = harmonics.variance().sqrt();
+        let driven_m = p.speed * s.duration_s;
+
+        // The spatial PSD of both tracks over the profile's whole period, against Sq(n).
+        let settings = WelchSettings {
+            sample_rate_hz: 1.0 / ROAD_GRID_STEP,
+            segment_length: ROAD_PSD_SEGMENT,
+            overlap: ROAD_PSD_SEGMENT / 2,
+        };
+        let left = welch_psd(&random.left.grid_heights(), settings)?;
+        let right = welch_psd(&random.right.grid_heights(), settings)?;
+        let dn = left.resolution_hz();
+        let mut octave_ratios = Vec::new();
+        for k in ROAD_OCTAVES {
+            let (a, b) = (2f64.powi(k), 2f64.powi(k + 1));
+            // Bins on the octave's edges (exact powers of two) count half to each octave.
+            let power = |d: &[f64]| -> f64 {
+                left.frequency_hz
+                    .iter()
+                    .zip(d)
+                    .filter(|(&n, _)| n >= a && n <= b)
+                    .map(|(&n, &s)| if n == a || n == b { 0.5 * s } else { s })
+                    .sum::<f64>()
+                    * dn
+            };
+            let estimate = 0.5 * (power(&left.density) + power(&right.density));
+            let theory = gq * ROAD_N0 * ROAD_N0 * (1.0 / a - 1.0 / b);
+            octave_ratios.push((a, estimate / theory));
+        }
+        let worst = octave_ratios
+            .iter()
+            .map(|(_, r)| (r - 1.0).abs())
+            .fold(0.0, f64::max);
+        Ok(Fig2 {
+            s,
+            p,
+            q1,
+            q2,
+            gq,
+            sigma,
+            harmonics,
+            sigma_period,
+            driven_m,
+            left,
+            right,
+            octave_ratios,
+            worst,
+        })
+    }
+}
 
 pub(super) fn fig2_road(out: &mut Output) -> Result<(), ReportError> {
-    let s = preset_as_is(PRESET_ROAD)?;
-    let p = s.model_parameters();
-    let road =
-        Road::from_parameters(&p).ok_or_else(|| ReportError::missing("the preset has no road"))?;
-    let random = road
-        .random
-        .as_ref()
-        .ok_or_else(|| ReportError::missing("the preset has no random road"))?;
-    let fs = s.sample_rate_hz;
-    let (mut q1, mut q2) = (Vec::new(), Vec::new());
-    for k in 0..=s.steps() {
-        let (q, _) = road.wheel_inputs(k as f64 / fs);
-        q1.push(q[0]);
-        q2.push(q[1]);
-    }
-    let gq = grade_gq_n0(p.road_grade);
-    let sigma = (gq * ROAD_N0 * ROAD_N0 * (1.0 / p.road_n_min - 1.0 / p.road_n_max)).sqrt();
-    let harmonics = Harmonics::new(p.road_grade, s.seed, p.road_n_min, p.road_n_max);
-    let sigma_period = harmonics.variance().sqrt();
-    let driven_m = p.speed * s.duration_s;
+    let d = Fig2::new()?;
+    fig2_table(out, &d);
+    fig2_figures(out, &d);
+    Ok(())
+}
 
-    // The spatial PSD of both tracks over the profile's whole period, against Sq(n).
-    let settings = WelchSettings {
-        sample_rate_hz: 1.0 / ROAD_GRID_STEP,
-        segment_length: ROAD_PSD_SEGMENT,
-        overlap: ROAD_PSD_SEGMENT / 2,
-    };
-    let left = welch_psd(&random.left.grid_heights(), settings)?;
-    let right = welch_psd(&random.right.grid_heights(), settings)?;
-    let dn = left.resolution_hz();
-    let mut octave_ratios = Vec::new();
-    for k in ROAD_OCTAVES {
-        let (a, b) = (2f64.powi(k), 2f64.powi(k + 1));
-        // Bins on the octave's edges (exact powers of two) count half to each octave.
-        let power = |d: &[f64]| -> f64 {
-            left.frequency_hz
-                .iter()
-                .zip(d)
-                .filter(|(&n, _)| n >= a && n <= b)
-                .map(|(&n, &s)| if n == a || n == b { 0.5 * s } else { s })
-                .sum::<f64>()
-                * dn
-        };
-        let estimate = 0.5 * (power(&left.density) + power(&right.density));
-        let theory = gq * ROAD_N0 * ROAD_N0 * (1.0 / a - 1.0 / b);
-        octave_ratios.push((a, estimate / theory));
-    }
-    let worst = octave_ratios
-        .iter()
-        .map(|(_, r)| (r - 1.0).abs())
-        .fold(0.0, f64::max);
-
+/// Fig. 2: the road against the paper's.
+fn fig2_table(out: &mut Output, d: &Fig2) {
+    let &Fig2 {
+        ref s,
+        ref p,
+        ref q1,
+        gq,
+        sigma,
+        ref harmonics,
+        sigma_period,
+        driven_m,
+        ref octave_ratios,
+        worst,
+        ..
+    } = d;
     out.heading("Fig. 2: the grade-D road at the front-left wheel");
     out.text(&format!(
         "Preset `{PRESET_ROAD}`: ISO 8608 / GB 7031 grade {} (Gq(n0) = {} m³ at n0 = 0.1 1/m), \
@@ -121,6 +183,24 @@ pub(super) fn fig2_road(out: &mut Output) -> Result<(), ReportError> {
             &format!("harmonic superposition fixes each harmonic's amplitude at √(2 Sq(n) Δn) and draws only the phases, so over the whole period the PSD is Sq(n) but for the Welch window's leakage (worst octave {} %)", num_digits(100.0 * worst, 2)),
         ),
     ]);
+}
+
+/// Fig. 2's figures: the history under the front wheels, and the spatial PSD against Sq(n).
+fn fig2_figures(out: &mut Output, d: &Fig2) {
+    let &Fig2 {
+        ref s,
+        ref p,
+        ref q1,
+        ref q2,
+        gq,
+        sigma,
+        sigma_period,
+        ref left,
+        ref right,
+        worst,
+        ..
+    } = d;
+    let fs = s.sample_rate_hz;
     let shown = (HISTORY_SHOWN_S * fs).round() as usize;
     let mm = |q: &[f64]| -> Vec<(f64, f64)> {
         q.iter()
@@ -194,7 +274,6 @@ pub(super) fn fig2_road(out: &mut Output) -> Result<(), ReportError> {
             num_digits(100.0 * worst, 2)
         ),
     );
-    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
