@@ -75,8 +75,8 @@ impl Fluctuations {
         let BlockRuns {
             s, p, full, road, ..
         } = r;
-        let cab = Channel::of(&full, "a_cab")?;
-        let cab_road = Channel::of(&road, "a_cab")?;
+        let cab = Channel::of(full, "a_cab")?;
+        let cab_road = Channel::of(road, "a_cab")?;
         let fs = cab.rate_hz;
         let arrivals: Vec<f64> = s.blocks.iter().map(|b| position(b) / p.speed).collect();
         // Each fluctuation: from just before its block reaches the front axle to just before the
@@ -151,10 +151,10 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
             format!("{point} (`{channel}`)"),
             val(test),
             val(simulated),
-            num(rms_of(&full, channel)?),
-            num(rms_of(&road, channel)?),
-            num(rms_of(&wide, channel)?),
-            verdict(rms_of(&full, channel)?, simulated),
+            num(rms_of(full, channel)?),
+            num(rms_of(road, channel)?),
+            num(rms_of(wide, channel)?),
+            verdict(rms_of(full, channel)?, simulated),
         ]);
     }
     out.table(
@@ -169,7 +169,7 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         ],
         &rows,
     );
-    let motor_tone_rms = rms_of(&full, "a_motor_fl")?;
+    let motor_tone_rms = rms_of(full, "a_motor_fl")?;
     let wheel_mass = p.M1;
     out.text(&format!(
         "Why not: (1) the motor point: a 15.6 kN force at 120 Hz on a {} kg wheel, far above \
@@ -193,17 +193,17 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
             p.motor_force / (stated::TABLE_1[3].3 * std::f64::consts::SQRT_2) / 1000.0,
             3
         ),
-        num_digits(rms_of(&road, "a_cab")? / stated::TABLE_1[0].3, 2),
-        num_digits(rms_of(&road, "a_rear_frame")? / stated::TABLE_1[2].3, 2),
+        num_digits(rms_of(road, "a_cab")? / stated::TABLE_1[0].3, 2),
+        num_digits(rms_of(road, "a_rear_frame")? / stated::TABLE_1[2].3, 2),
         val(s.blocks[1].height),
         num_digits(p.speed, 3),
         val(p.C1),
         val(WIDE_BLOCK_EDGE_M),
         num_digits(
-            100.0 * (1.0 - rms_of(&wide, "a_cab")? / rms_of(&road, "a_cab")?),
+            100.0 * (1.0 - rms_of(wide, "a_cab")? / rms_of(road, "a_cab")?),
             2
         ),
-        num_digits(rms_of(&road, "a_rear_frame")? / rms_of(&road, "a_cab")?, 3),
+        num_digits(rms_of(road, "a_rear_frame")? / rms_of(road, "a_cab")?, 3),
         num_digits(stated::TABLE_1[2].3 / stated::TABLE_1[0].3, 3),
     ));
     out.summary(
@@ -211,9 +211,9 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         "no",
         &format!(
             "cab {} against 0.2967 m/s² (blocks alone {}); left motor {} against 0.7506: the paper's 15.6 kN at 120 Hz cannot give 0.75 m/s² on a wheel",
-            num(rms_of(&full, "a_cab")?),
-            num(rms_of(&road, "a_cab")?),
-            num(rms_of(&full, "a_motor_fl")?)
+            num(rms_of(full, "a_cab")?),
+            num(rms_of(road, "a_cab")?),
+            num(rms_of(full, "a_motor_fl")?)
         ),
     );
     Ok(())

@@ -96,8 +96,8 @@ fn fig4(out: &mut Output, r: &Runs) {
     let startup = |c: &Channel| max_abs_in(&c.history, fs, 0.0, stated::STARTUP_END_S);
     let early_steady =
         |c: &Channel| max_abs_in(&c.history, fs, stated::STARTUP_END_S, HISTORY_SHOWN_S);
-    let (startup_c, startup_r) = (startup(&coupled), startup(&road_only));
-    let (early_c, early_r) = (early_steady(&coupled), early_steady(&road_only));
+    let (startup_c, startup_r) = (startup(coupled), startup(road_only));
+    let (early_c, early_r) = (early_steady(coupled), early_steady(road_only));
     let crest_r = road_only.max_abs / road_only.rms;
     // What the paper's own PSD implies: our exact ride-band RMS scaled to its 0.6 maximum.
     let paper_psd_rms = exact_ride_rms * (stated::PSD_MAX_ROAD_ONLY / exact.ride_max.1).sqrt();
@@ -215,7 +215,7 @@ fn fig4_figures(out: &mut Output, r: &Runs) {
         "Fig. 4(a), ours: cab acceleration with the engine and motors",
         history_chart(
             "Fig. 4(a), ours: cab acceleration from rest, engine and motors on",
-            &coupled,
+            coupled,
             vec![
                 level(stated::STARTUP_MAX, "paper: start-up maximum 2.5"),
                 level(stated::STEADY_MAX_COUPLED, "paper: steady maximum 0.5"),
@@ -228,7 +228,7 @@ fn fig4_figures(out: &mut Output, r: &Runs) {
         "Fig. 4(b), ours: cab acceleration without the engine and motors",
         history_chart(
             "Fig. 4(b), ours: cab acceleration from rest, road only",
-            &road_only,
+            road_only,
             vec![
                 level(stated::STEADY_MAX_ROAD_ONLY, "paper: steady maximum 0.4"),
                 level(-stated::STEADY_MAX_ROAD_ONLY, ""),

@@ -168,7 +168,7 @@ fn fig2_table(out: &mut Output, d: &Fig2) {
             &format!(
                 "{} m over the profile's period; {} m over the {} m the {} s run drives",
                 num(sigma_period),
-                num(rms(&q1)),
+                num(rms(q1)),
                 val(driven_m),
                 val(s.duration_s)
             ),
@@ -222,8 +222,8 @@ fn fig2_figures(out: &mut Output, d: &Fig2) {
             Axis::linear("time [s]"),
             Axis::linear("road height q [mm]"),
         )
-        .series(Series::new("q1, front left", mm(&q1)))
-        .series(Series::new("q2, front right", mm(&q2)).dash(Dash::Dashed)),
+        .series(Series::new("q1, front left", mm(q1)))
+        .series(Series::new("q2, front right", mm(q2)).dash(Dash::Dashed)),
     );
     let theory: Vec<(f64, f64)> = left
         .frequency_hz
@@ -250,8 +250,8 @@ fn fig2_figures(out: &mut Output, d: &Fig2) {
             Axis::log("spatial frequency n [1/m]").range(0.005, 5.0),
             Axis::log("Sq(n) [m³]").range(1e-8, 1.0),
         )
-        .series(Series::new("left track", estimate(&left)))
-        .series(Series::new("right track", estimate(&right)))
+        .series(Series::new("left track", estimate(left)))
+        .series(Series::new("right track", estimate(right)))
         .series(
             Series::new("Sq(n), grade D", theory)
                 .dash(Dash::Dashed)
