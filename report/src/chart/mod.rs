@@ -122,7 +122,7 @@ impl Series {
     }
 }
 
-/// A labelled reference drawn over the data (in [`MARK_COLOUR`]).
+/// A labelled reference drawn over the data (in `MARK_COLOUR`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mark {
     /// a dashed vertical line at x

@@ -1,19 +1,27 @@
-//! `agrivib paper DIR`: every figure and table of the paper beside ours, in `DIR/report.md`
-//! with SVG figures beside it (`cargo xtask paper` writes `docs/paper`).
+//! The paper report: every figure and table of the paper beside ours, as markdown
+//! ([`generate`] → [`Report`]) with SVG figures beside it; [`Report::write`] puts them in a
+//! directory (`agrivib paper DIR`; `cargo xtask paper` writes `docs/paper`).
 //!
-//! The paper's scenarios run as presets through [`agrivib_scenarios::run()`], the code that serves them;
-//! the rest (the road's PSD against Sq(n), the modes, a stiffness sweep by the spectral
-//! method) calls the model crate directly. DIR's `report.md`, `timings.txt` and `*.svg` are
-//! deleted and written again, so nothing stale survives a change of figures.
+//! The paper's scenarios run as presets through [`agrivib_scenarios::run()`], the code that
+//! serves them, and are read from its typed results; the rest (the road's PSD against Sq(n),
+//! the modes, a stiffness sweep by the spectral method) calls the model crate directly. DIR's
+//! `report.md`, `timings.txt` and `*.svg` are deleted and written again, so nothing stale
+//! survives a change of figures.
 //!
 //! Everything but `timings.txt` (wall-clock seconds per section) is a deterministic function
 //! of the code: numbers are printed to four significant digits and SVG coordinates to 0.1 px,
 //! so rounding differences between machines (1e-15 relative) never show. A test
-//! (`tests/tests/paper.rs`) regenerates the report and compares it with the committed one.
+//! (`report/tests/paper_current.rs`) generates the report and compares it byte for byte with
+//! the committed one.
 //!
 //! The verdicts ("yes", "no", with the ratio) are computed from the numbers; the sentences
 //! that explain them are written for the model as it is, so a change that moves a number
 //! should be read against them when the report is regenerated.
+//!
+//! - `road`: Fig. 2 and 3, the roads; `random_road`: Fig. 4, 5 and 7–9; `blocks`:
+//!   Table 1 and Fig. 10–12; `modes`; `sweep`: the stiffness sweep.
+//! - `runs`: the presets and runs, and the channels the sections read; `format`: how
+//!   numbers and verdicts are printed; `stated`: the paper's numbers.
 
 use crate::chart::Chart;
 use crate::ReportError;
@@ -21,7 +29,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// The presets the paper's results come from (`scenarios/*.json`).
+/// The presets the paper's results come from (`scenarios/presets/*.json`).
 const PRESET_ROAD: &str = "paper-random-road-d-30kmh";
 const PRESET_COMPARE: &str = "paper-coupled-vs-road-only";
 const PRESET_BLOCKS: &str = "paper-two-block-10kmh";
@@ -47,8 +55,11 @@ const RIDE_BAND_HZ: (f64, f64) = agrivib_scenarios::limits::RIDE_BAND_HZ;
 
 /// The report: its markdown, its figures (file name, SVG) and the time each section took.
 pub struct Report {
+    /// `report.md`.
     pub markdown: String,
+    /// (file name, SVG) of each figure, in the order the report shows them.
     pub figures: Vec<(String, String)>,
+    /// (section, wall-clock seconds), for `timings.txt`.
     pub timings: Vec<(String, f64)>,
 }
 
