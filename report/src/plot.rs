@@ -18,7 +18,7 @@
 
 use crate::chart::{self, Axis, Chart, Mark, Series, Shade};
 use agrivib_scenarios::{
-    time_series_columns, ChannelResult, Grade, Kind, Method, PsdSettings, RunResult, ScenarioResult,
+    time_series_columns, ChannelResult, Kind, Method, PsdSettings, RunResult, ScenarioResult,
 };
 
 const WIDTH: f64 = 900.0;
@@ -59,7 +59,7 @@ pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
         "{channel} [{unit}]: {} ({} method), grade {}, {} km/h",
         kind_name(scenario.kind),
         method_name(scenario.method),
-        grade_name(scenario.grade),
+        scenario.grade.name(),
         number(Some(scenario.speed_kmh)),
     );
     let legend: Vec<(&str, String)> = sides
@@ -102,10 +102,6 @@ fn method_name(method: Method) -> &'static str {
         Method::Time => "time",
         Method::Spectral => "spectral",
     }
-}
-
-fn grade_name(grade: Grade) -> &'static str {
-    grade.name()
 }
 
 fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {

@@ -364,7 +364,7 @@ fn fig12(out: &mut Output, f: &Fluctuations) {
         .iter()
         .map(|(f, d)| format!("{} at {} Hz", num(*d), hz(*f)))
         .collect();
-    let df = cab.resolution_hz();
+    let df = cab.resolution_hz;
     let gap_db = stated::FIG12_SIMULATED.1 - stated::FIG12_TEST.1;
     let table_db = 20.0 * (stated::TABLE_1[0].3 / stated::TABLE_1[0].2).log10();
     out.comparison(&[

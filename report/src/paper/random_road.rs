@@ -47,7 +47,7 @@ impl Runs {
             .ride_band
             .rms
             .ok_or_else(|| ReportError::missing("the exact PSD has no ride-band RMS"))?;
-        let df = coupled.resolution_hz();
+        let df = coupled.resolution_hz;
         let segments = match channel(&compare.coupled, "a_cab")?.psd.settings {
             PsdSettings::Welch { segments, .. } => segments as f64,
             PsdSettings::Spectral { .. } => {

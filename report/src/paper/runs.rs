@@ -4,10 +4,12 @@ use crate::ReportError;
 use agrivib_scenarios::limits::DEFAULT_SAMPLE_RATE_HZ;
 use agrivib_scenarios::request::preset_scenario;
 use agrivib_scenarios::{
-    time_series_columns, Block, CompareResult, ScenarioResult, SeriesFormat, TimeSeriesRequest,
+    time_series_columns, Block, ChannelResult, CompareResult, PsdSettings, RunResult, Scenario,
+    ScenarioResult, SeriesFormat, TimeSeriesRequest,
 };
-use agrivib_scenarios::{RunResult, Scenario};
 
+/// The largest |x| of the samples in `[from_s, to_s)` and its time, s (x sampled at
+/// `rate_hz` from t = 0).
 pub(super) fn max_abs_in(x: &[f64], rate_hz: f64, from_s: f64, to_s: f64) -> (f64, f64) {
     let (lo, hi) = (
         (from_s * rate_hz).round() as usize,
@@ -90,10 +92,7 @@ pub(super) fn top_length(b: &Block) -> f64 {
 }
 
 /// A channel's statistics.
-pub(super) fn channel<'a>(
-    r: &'a RunResult,
-    name: &str,
-) -> Result<&'a agrivib_scenarios::ChannelResult, ReportError> {
+pub(super) fn channel<'a>(r: &'a RunResult, name: &str) -> Result<&'a ChannelResult, ReportError> {
     r.channels
         .get(name)
         .ok_or_else(|| ReportError::missing(format!("result has no channel {name}")))
@@ -105,6 +104,8 @@ pub(super) struct Channel {
     pub(super) rate_hz: f64,
     pub(super) frequency_hz: Vec<f64>,
     pub(super) density: Vec<f64>,
+    /// Bin spacing of the PSD, Hz.
+    pub(super) resolution_hz: f64,
     pub(super) rms: f64,
     pub(super) max_abs: f64,
     pub(super) ride_max: (f64, f64),
@@ -129,6 +130,10 @@ impl Channel {
             rate_hz,
             frequency_hz: c.psd.frequency_hz.clone(),
             density: c.psd.density.clone(),
+            resolution_hz: match c.psd.settings {
+                PsdSettings::Welch { resolution_hz, .. }
+                | PsdSettings::Spectral { resolution_hz, .. } => resolution_hz,
+            },
             rms: c.rms,
             max_abs: c.max_abs.unwrap_or(f64::NAN),
             ride_max: (
@@ -140,13 +145,9 @@ impl Channel {
         })
     }
 
-    pub(super) fn resolution_hz(&self) -> f64 {
-        self.frequency_hz[1] - self.frequency_hz[0]
-    }
-
     /// Density at the bin nearest `f`.
     pub(super) fn density_at(&self, f: f64) -> f64 {
-        let k = (f / self.resolution_hz()).round() as usize;
+        let k = (f / self.resolution_hz).round() as usize;
         self.density.get(k).copied().unwrap_or(f64::NAN)
     }
 
@@ -158,7 +159,7 @@ impl Channel {
             .filter(|(&f, _)| f >= lo && f < hi)
             .map(|(_, d)| d)
             .sum::<f64>()
-            * self.resolution_hz()
+            * self.resolution_hz
     }
 
     pub(super) fn psd_points(&self, lo: f64, hi: f64) -> Vec<(f64, f64)> {
