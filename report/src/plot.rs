@@ -434,6 +434,20 @@ mod tests {
     }
 
     #[test]
+    fn a_csv_time_series_is_drawn_as_the_json_one() {
+        let json = run(true);
+        let mut csv = json.clone();
+        csv.time_series = Some(TimeSeries {
+            format: SeriesFormat::Csv,
+            channels: None,
+            csv: Some("time_s,a_cab\n0,0\n0.1,1\n0.2,-1.5\n0.3,0.5\n0.4,0.2\n".into()),
+            ..json.time_series.clone().unwrap()
+        });
+        let svg = |r: RunResult| channel_svg(&ScenarioResult::Run(Box::new(r)), "a_cab");
+        assert_eq!(svg(csv), svg(json));
+    }
+
+    #[test]
     fn labels_are_short() {
         assert_eq!(short(1e-6), "1e-6");
         assert_eq!(short(37.5), "37.5");
