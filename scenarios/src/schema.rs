@@ -26,7 +26,10 @@ impl Transform for ConstOneOfToEnum {
             .iter()
             .map(|b| {
                 let value = b.get("const")?.as_str()?.to_string();
-                let doc = b.get("description").and_then(Value::as_str).map(str::to_string);
+                let doc = b
+                    .get("description")
+                    .and_then(Value::as_str)
+                    .map(str::to_string);
                 Some((value, doc))
             })
             .collect();
@@ -58,15 +61,16 @@ impl Transform for ConstOneOfToEnum {
 /// for "any value" becomes `{}`, which every generator reads) and plain string enums.
 fn settings() -> SchemaSettings {
     SchemaSettings::draft2020_12()
-        .with_transform(ReplaceBoolSchemas {
-            skip_additional_properties: false,
-        })
+        .with_transform(ReplaceBoolSchemas::default())
         .with_transform(ConstOneOfToEnum)
 }
 
 /// A standalone schema of `T` (definitions under `$defs`).
 pub fn schema_of<T: JsonSchema>() -> Value {
-    settings().into_generator().into_root_schema_for::<T>().to_value()
+    settings()
+        .into_generator()
+        .into_root_schema_for::<T>()
+        .to_value()
 }
 
 /// The standalone schemas served for editors, by file name.

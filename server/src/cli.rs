@@ -42,9 +42,9 @@ pub enum Command {
 
 /// The options of `agrivib run`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(group(clap::ArgGroup::new("scenario").required(true).args(["file", "preset"])))]
 pub struct RunOptions {
     /// A scenario file, or `{"preset": NAME, "overrides": {...}}`; `-` reads stdin
-    #[arg(required_unless_present = "preset", conflicts_with = "preset")]
     pub file: Option<String>,
     /// Run a preset by name instead of a file
     #[arg(long, value_name = "NAME")]

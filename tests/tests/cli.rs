@@ -369,7 +369,7 @@ fn bad_files_exit_2_naming_the_field_and_the_value() {
 fn bad_commands_exit_2_with_the_usage() {
     refused(&agrivib(&[]), &["Usage: agrivib <COMMAND>"]);
     refused(&agrivib(&["fly"]), &["'fly'", "Usage"]);
-    refused(&agrivib(&["run"]), &["<FILE>", "--preset"]);
+    refused(&agrivib(&["run"]), &["<FILE|--preset <NAME>>"]);
     refused(
         &agrivib(&["run", "a.json", "--preset", "x"]),
         &["cannot be used with"],
@@ -401,5 +401,26 @@ fn every_subcommand_has_help_and_the_binary_a_version() {
     assert_eq!(
         String::from_utf8(o.stdout).unwrap().trim(),
         format!("agrivib {}", env!("CARGO_PKG_VERSION"))
+    );
+}
+
+#[test]
+fn the_server_readme_shows_the_serve_options_the_binary_has() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../server/README.md"),
+    )
+    .unwrap();
+    let block = readme
+        .split("<!-- serve-help:begin -->\n```text\n")
+        .nth(1)
+        .and_then(|rest| rest.split("```\n<!-- serve-help:end -->").next())
+        .expect("server/README.md has the serve-help block");
+    let o = agrivib(&["serve", "--help"]);
+    let help = String::from_utf8(o.stdout).unwrap();
+    let from_usage = &help[help.find("Usage:").expect("a usage line")..];
+    assert_eq!(
+        block.trim_end(),
+        from_usage.trim_end(),
+        "server/README.md's options block is not what `agrivib serve --help` prints"
     );
 }

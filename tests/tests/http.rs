@@ -136,10 +136,15 @@ fn every_endpoint_answers() {
     let openapi = client.get("/v1/openapi.json").json();
     assert_eq!(openapi["openapi"], "3.1.0");
     for (path, operations) in openapi["paths"].as_object().unwrap() {
+        let file = if path.starts_with("/v1/schemas/") {
+            "scenario.json"
+        } else {
+            "a_cab.svg"
+        };
         let concrete = path
             .replace("{id}", &id)
             .replace("{name}", RANDOM_ROAD)
-            .replace("{file}", "a_cab.svg");
+            .replace("{file}", file);
         for method in operations.as_object().unwrap().keys() {
             if method == "get" {
                 let answer = client.get(&concrete);

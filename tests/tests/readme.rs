@@ -12,6 +12,8 @@
 //!   bound on first sight and replaced in the commands that follow; an RFC 3339 timestamp
 //!   matches any timestamp; a line `...` matches any lines. Everything else, numbers
 //!   included, must be equal.
+//! - A command that only sets a shell variable (`H='…'`) is kept and run before each later
+//!   command of the session (each runs in its own bash).
 //! - A command that only reads (no `-d`, no `-X`) is retried until it prints what is shown,
 //!   for at most [`SETTLE_TIMEOUT`]: a reader of the README waits for a job the same way.
 
@@ -52,13 +54,13 @@ fn sessions(markdown: &str) -> Vec<Vec<Step>> {
                 let step = steps.last_mut().expect("a command");
                 step.command.push('\n');
                 step.command.push_str(line);
-                continued = line.ends_with('\\');
+                continued = line.ends_with('\\') || open_quote(&step.command);
             } else if let Some(command) = line.strip_prefix("$ ") {
                 steps.push(Step {
                     command: command.to_string(),
                     expected: Vec::new(),
                 });
-                continued = command.ends_with('\\');
+                continued = command.ends_with('\\') || open_quote(command);
             } else {
                 let step = steps.last_mut().expect("a block starts with a command");
                 step.expected.push(line.to_string());
@@ -67,6 +69,21 @@ fn sessions(markdown: &str) -> Vec<Vec<Step>> {
         sessions.push(steps);
     }
     sessions
+}
+
+/// Whether a single-quoted string is still open (it runs on to the next line).
+fn open_quote(command: &str) -> bool {
+    command.matches('\'').count() % 2 == 1
+}
+
+/// `NAME=value` alone on its line.
+fn is_assignment(command: &str) -> bool {
+    let Some((name, _)) = command.split_once('=') else {
+        return false;
+    };
+    !command.contains('\n')
+        && !name.is_empty()
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
 fn is_uuid(s: &[u8]) -> bool {
@@ -143,7 +160,8 @@ fn output_matches(expected: &[String], actual: &[&str], ids: &mut HashMap<String
                 return false;
             };
             let mut trial = ids.clone();
-            let ok = line_matches(first, line, &mut trial) && output_matches(rest, more, &mut trial);
+            let ok =
+                line_matches(first, line, &mut trial) && output_matches(rest, more, &mut trial);
             if ok {
                 *ids = trial;
             }
@@ -168,7 +186,13 @@ fn run_session(name: &str, steps: &[Step]) {
     let bin = binary();
     let mut server: Option<Server> = None;
     let mut ids: HashMap<String, String> = HashMap::new();
+    let mut prelude = String::new();
     for step in steps {
+        if is_assignment(&step.command) && step.expected.is_empty() {
+            prelude.push_str(&step.command);
+            prelude.push('\n');
+            continue;
+        }
         let mut command = step.command.clone();
         if command.contains(" serve") && command.trim_end().ends_with('&') {
             let token = command
@@ -196,8 +220,12 @@ fn run_session(name: &str, steps: &[Step]) {
         if let Some(s) = &server {
             command = command.replace("localhost:8080", s.base.trim_start_matches("http://"));
         }
-        command = command.replace("cargo run --release -p agrivib --", &bin.display().to_string());
+        command = command.replace(
+            "cargo run --release -p agrivib --",
+            &bin.display().to_string(),
+        );
         let reads_only = !command.contains(" -d ") && !command.contains(" -X ");
+        let command = format!("{prelude}{command}");
         let deadline = Instant::now() + SETTLE_TIMEOUT;
         loop {
             let out = Command::new("bash")
@@ -239,11 +267,23 @@ fn the_matcher_can_fail() {
     let mut ids = HashMap::new();
     let id = "1b8a3327-f419-4bdd-8696-2b0178613156";
     let real = "00000000-1111-4222-8333-444444444444";
-    assert!(line_matches(&format!("job {id} at 2026-12-12T11:29:34.041Z"), &format!("job {real} at 2027-01-01T00:00:00.000Z"), &mut ids));
+    assert!(line_matches(
+        &format!("job {id} at 2026-12-12T11:29:34.041Z"),
+        &format!("job {real} at 2027-01-01T00:00:00.000Z"),
+        &mut ids
+    ));
     assert_eq!(ids[id], real);
-    assert!(!line_matches(&format!("job {id}"), "job 00000000-1111-4222-8333-555555555555", &mut ids));
+    assert!(!line_matches(
+        &format!("job {id}"),
+        "job 00000000-1111-4222-8333-555555555555",
+        &mut ids
+    ));
     assert!(!line_matches("rms 1.4254", "rms 1.4255", &mut ids));
     let lines = ["a", "b", "c"];
-    assert!(output_matches(&["a".into(), "...".into(), "c".into()], &lines, &mut ids));
+    assert!(output_matches(
+        &["a".into(), "...".into(), "c".into()],
+        &lines,
+        &mut ids
+    ));
     assert!(!output_matches(&["a".into(), "c".into()], &lines, &mut ids));
 }

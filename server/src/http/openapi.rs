@@ -282,6 +282,17 @@ fn paths(c: &mut Components) -> Map<String, Value> {
             r,
         ),
     );
+    // A path parameter that is not UTF-8 once percent-decoded is refused before any handler.
+    for (path, operations) in paths.iter_mut().filter(|(p, _)| p.contains('{')) {
+        for op in operations
+            .as_object_mut()
+            .into_iter()
+            .flat_map(|o| o.values_mut())
+        {
+            op["responses"]["400"] =
+                problem(c, &format!("a path parameter of {path} is not valid UTF-8"));
+        }
+    }
     paths
 }
 
