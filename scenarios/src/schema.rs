@@ -60,8 +60,11 @@ impl Transform for ConstOneOfToEnum {
 /// Draft 2020-12 with the transforms every published schema gets: no boolean schemas (`true`
 /// for "any value" becomes `{}`, which every generator reads) and plain string enums.
 fn settings() -> SchemaSettings {
+    let mut no_bool_schemas = ReplaceBoolSchemas::default();
+    // `additionalProperties: false` (deny_unknown_fields) stays as it is: every reader knows it.
+    no_bool_schemas.skip_additional_properties = true;
     SchemaSettings::draft2020_12()
-        .with_transform(ReplaceBoolSchemas::default())
+        .with_transform(no_bool_schemas)
         .with_transform(ConstOneOfToEnum)
 }
 

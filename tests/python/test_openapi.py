@@ -362,7 +362,7 @@ WRONG_REQUESTS = [
      "maximum", "sample_rate_hz"),
     ({"kind": "random_road", "engine": {"force": "x"}}, "Scenario", "$.engine.force", "type",
      "engine.force"),
-    ({"kind": "bumpy_road"}, "Scenario", "$.kind", "oneOf", "kind"),
+    ({"kind": "bumpy_road"}, "Scenario", "$.kind", "enum", "kind"),
     ({"preset": "no-such-preset"}, "PresetRequest", "$.preset", "enum", "preset"),
     ({"preset": PRESET, "kind": "random_road"}, "PresetRequest", "$", "additionalProperties",
      "kind"),
