@@ -1,5 +1,5 @@
 //! agrivib's physics: the 11-degree-of-freedom coupled-vibration model of a six-wheel
-//! articulated electric-drive agricultural vehicle (`shared/spec/MODEL.md`), its excitation
+//! articulated electric-drive agricultural vehicle (`docs/model.md`), its excitation
 //! sources and the analysis of its response. No FFI and no HTTP here: the FMU and the server
 //! are thin layers over this crate.
 //!

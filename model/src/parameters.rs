@@ -1,4 +1,4 @@
-//! The parameter set: every name, unit, default and rule of `shared/spec/MODEL.md`'s table.
+//! The parameter set: every name, unit, default and rule of the model's table (`docs/model.md`, "Parameters").
 //!
 //! This table is the single source of truth: the FMU's variable list and modelDescription, the
 //! server's `/v1/model`, scenario overrides and the docs all read [`PARAMETER_TABLE`].

@@ -1,5 +1,5 @@
 //! Road excitation: the random profile of paper eq. 20 and the blocks of the pulse test
-//! (`shared/spec/MODEL.md`, "Excitation sources").
+//! (`docs/model.md`, "Excitation sources").
 //!
 //! The same seed must give the same profile on every platform and in every part of the project
 //! (FMU, server, CLI), so everything that decides the profile is written down here, and

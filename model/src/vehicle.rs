@@ -1,5 +1,5 @@
 //! The vehicle: degrees of freedom, points, elements, and the matrices of paper eq. 19,
-//! assembled from `shared/spec/MODEL.md`'s geometry rather than typed in.
+//! assembled from the geometry of `docs/model.md` rather than typed in.
 //!
 //! `M Ÿ + C Ẏ + K Y = Kt q + Ct q̇ + Ad Fd + Ae Fe`, Y the 11 DOFs in the spec's order.
 

@@ -1,4 +1,4 @@
-"""An independent numpy/scipy implementation of `shared/spec/MODEL.md`.
+"""An independent numpy/scipy implementation of the model of `docs/model.md`.
 
 Written from the spec's tables alone (not from the Rust code), so that the Rust model, its CLI
 and the FMU can be checked against a second reading of the same contract:

@@ -269,7 +269,7 @@ fn fig10_11(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
             ),
             &verdict(pk[1].0, sim.1),
             &format!(
-                "10 m at {} km/h is {} s after the first, not the paper's {} s (MODEL.md, difference 13): its times need {} m, or {} km/h",
+                "10 m at {} km/h is {} s after the first, not the paper's {} s (docs/model.md, departure 13): its times need {} m, or {} km/h",
                 val(s.speed_kmh),
                 num_digits(arrivals[1] - arrivals[0], 3),
                 num_digits(stated::FLUCTUATION_S.1 - stated::FLUCTUATION_S.0, 3),

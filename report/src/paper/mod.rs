@@ -199,16 +199,16 @@ const INTRODUCTION: &str = "\
 # Does agrivib reproduce the paper?
 
 Jin, Wei, Sun and Yin, *Multi-system coupling vibration of a distributed electric-drive
-agricultural vehicle* (`shared/paper/paper-coupled-vibration-11dof.txt`): each of its figures
-and tables that states a number, beside ours. Written by `cargo xtask paper` (`agrivib paper
-docs/paper`) from scratch; `tests/tests/paper.rs` checks that this file and its figures are
-what the code gives today. Wall-clock times are in `timings.txt`, the one file that differs
-between machines.
+agricultural vehicle*: each of its figures and tables that states a number, beside ours.
+Written by `cargo xtask paper` (`agrivib paper docs/paper`) from scratch;
+`report/tests/paper_current.rs` checks that this file and its figures are what the code gives
+today. Wall-clock times are in `timings.txt`, the one file that differs between machines.
 
 How to read it:
 
-- **Ours** is the model of `shared/spec/MODEL.md` with its default parameters, run through the
-  presets in `scenarios/` (the same code `agrivib run` and the server use) with road seed 1.
+- **Ours** is the model of [`docs/model.md`](../model.md) with its default parameters, run
+  through the presets in `scenarios/presets/` (the same code `agrivib run` and the server use)
+  with road seed 1.
   The paper gives no vehicle parameters: the defaults are representative values for a ~15 t
   six-wheel vehicle, calibrated only so that the cab PSD on the grade-D road at 30 km/h peaks
   near the paper's 0.6 (m/s²)²/Hz near 1.7–2 Hz. Nothing below is tuned to a figure; where a
@@ -217,8 +217,9 @@ How to read it:
 - **agree?** is *yes* when ours is within 15 % of the paper's (the ratio ours/paper is given
   either way), *by construction* where ours was made to follow the paper's definition. PSD
   levels are judged on the exact PSD: a Welch estimate of one record scatters around it.
-- The paper is not consistent with itself in places (MODEL.md's last section lists its
-  printed-equation problems); the rows say where that decides the comparison.
+- The paper is not consistent with itself in places (the last section of
+  [`docs/model.md`](../model.md) lists its printed-equation problems as departures 1–13); the
+  rows say where that decides the comparison.
 - Numbers have four significant digits. PSDs are one-sided, in (m/s²)²/Hz (the paper's
   \"m²/s³\"). Welch estimates use a periodic Hann window, half overlap; the exact PSD is the
   spectral method (`method: spectral`, `road_response_psd`), the expectation a long run

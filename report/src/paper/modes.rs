@@ -40,9 +40,9 @@ pub(super) fn modes_section(out: &mut Output) -> Result<(), ReportError> {
     let shapes = mode_shapes(&v);
     out.heading("Modes of the default vehicle");
     out.text(
-        "The paper gives no parameters and no modes. Ours, from the defaults of MODEL.md: \
+        "The paper gives no parameters and no modes. Ours, from the defaults of docs/model.md: \
          undamped (K v = ω² M v) with the DOFs that hold most of each mode's kinetic energy, \
-         and the damped modes (eigenvalues of A). MODEL.md lists the same undamped frequencies \
+         and the damped modes (eigenvalues of A). docs/model.md lists the same undamped frequencies \
          and a test holds them. The cab sits on the centre line, so of the body modes it feels \
          bounce and pitch (modes 1 and 4), not the frames' roll (modes 2 and 3); the paper's cab \
          PSD peaks (1.75 Hz measured, 1.98 Hz simulated, about 2 Hz in Fig. 8) are near our \

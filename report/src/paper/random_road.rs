@@ -274,7 +274,7 @@ fn fig5(out: &mut Output, r: &Runs) {
             ),
             &verdict(exact.ride_max.1, stated::PSD_MAX_ROAD_ONLY),
             &format!(
-                "calibrated (MODEL.md); the Welch estimate of one {} s record is {} the exact value (a {}-segment average scatters by about ±{} %)",
+                "calibrated (docs/model.md); the Welch estimate of one {} s record is {} the exact value (a {}-segment average scatters by about ±{} %)",
                 val(compare_s.duration_s - compare_s.settle_s()),
                 ratio(road_only.ride_max.1, exact.ride_max.1),
                 segments,
@@ -300,7 +300,7 @@ fn fig5(out: &mut Output, r: &Runs) {
                 num(engine_power)
             ),
             "yes",
-            "eq. 1 with the paper's 1500 rpm gives 37.5 Hz only for λZ/τ = 1.5 (six cylinders, not the text's four: MODEL.md, difference 10)",
+            "eq. 1 with the paper's 1500 rpm gives 37.5 Hz only for λZ/τ = 1.5 (six cylinders, not the text's four: docs/model.md, departure 10)",
         ),
         row(
             "spike at the motor frequency",
@@ -313,7 +313,7 @@ fn fig5(out: &mut Output, r: &Runs) {
                 num(motor_power)
             ),
             "yes",
-            "eq. 4: 2 × 1200 rpm × 3 pole pairs / 60; the six forces are in phase (MODEL.md: the upper bound of their effect)",
+            "eq. 4: 2 × 1200 rpm × 3 pole pairs / 60; the six forces are in phase (docs/model.md: the upper bound of their effect)",
         ),
     ]);
     out.summary(

@@ -309,7 +309,7 @@ pub(super) fn fig3_block_road(out: &mut Output) -> Result<(), ReportError> {
     out.text(&format!(
         "Preset `{PRESET_BLOCKS}`: grade {} at {} km/h, seed {}, blocks across both tracks with \
          raised-cosine edges of {} m. The paper gives the heights and the spacing only; the \
-         positions, flat tops and edges are ours (MODEL.md).",
+         positions, flat tops and edges are ours (docs/model.md).",
         s.grade.name(),
         val(s.speed_kmh),
         s.seed,
@@ -353,7 +353,7 @@ pub(super) fn fig3_block_road(out: &mut Output) -> Result<(), ReportError> {
             if k == 0 {
                 "block 1 starts 12.5 m ahead so that it reaches the front axle at the paper's 4.5 s"
             } else {
-                "10 m at 10 km/h is 3.6 s, not the paper's 7.5 s (MODEL.md, difference 13)"
+                "10 m at 10 km/h is 3.6 s, not the paper's 7.5 s (docs/model.md, departure 13)"
             },
         ));
     }
