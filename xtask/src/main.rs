@@ -119,6 +119,48 @@ fn venv_python() -> PathBuf {
     root().join(VENV).join("bin").join("python")
 }
 
+/// Commands the suites run, and the Debian package of each: the README sessions use curl and
+/// jq (`tests/tests/readme.rs`).
+const DEBIAN_TOOLS: [(&str, &str); 2] = [("curl", "curl"), ("jq", "jq")];
+
+/// Installs the Debian packages of the tools that are missing (as root, or through sudo), so
+/// that no suite is skipped for want of one.
+fn ensure_tools() -> Result<(), String> {
+    let on_path = |tool: &str| {
+        Command::new("sh")
+            .args(["-c", &format!("command -v {tool}")])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    let missing: Vec<&str> = DEBIAN_TOOLS
+        .iter()
+        .filter(|(tool, _)| !on_path(tool))
+        .map(|(_, package)| *package)
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let sudo = if is_root() {
+        ""
+    } else {
+        "sudo "
+    };
+    let script = format!(
+        "{sudo}apt-get update -q && DEBIAN_FRONTEND=noninteractive {sudo}apt-get install -y -q {}",
+        missing.join(" ")
+    );
+    let mut install = Command::new("sh");
+    install.args(["-c", &script]);
+    run(install, &format!("install {} from Debian's packages", missing.join(", ")))
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+}
+
 /// Makes `.venv` with the pinned requirements unless it already has them.
 fn ensure_venv() -> Result<PathBuf, String> {
     let python = venv_python();
@@ -171,6 +213,7 @@ fn cargo_tests_passed(output: &str) -> usize {
 }
 
 fn test() -> Result<(), String> {
+    ensure_tools()?;
     let fmu = package_fmu()?;
     let mut build = cargo();
     build.args(["build", "--release", "--workspace", "--all-targets"]);
