@@ -22,6 +22,7 @@ pub mod result;
 mod run;
 pub mod schema;
 pub mod series;
+mod validate;
 
 pub use document::{
     Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFormat,

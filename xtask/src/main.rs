@@ -140,18 +140,17 @@ fn ensure_tools() -> Result<(), String> {
     if missing.is_empty() {
         return Ok(());
     }
-    let sudo = if is_root() {
-        ""
-    } else {
-        "sudo "
-    };
+    let sudo = if is_root() { "" } else { "sudo " };
     let script = format!(
         "{sudo}apt-get update -q && DEBIAN_FRONTEND=noninteractive {sudo}apt-get install -y -q {}",
         missing.join(" ")
     );
     let mut install = Command::new("sh");
     install.args(["-c", &script]);
-    run(install, &format!("install {} from Debian's packages", missing.join(", ")))
+    run(
+        install,
+        &format!("install {} from Debian's packages", missing.join(", ")),
+    )
 }
 
 fn is_root() -> bool {

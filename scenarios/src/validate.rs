@@ -1,0 +1,455 @@
+//! Validation of a [`Scenario`]: each field's range, the rules between fields, the defaults
+//! that depend on other fields, the model's own rules and assembly, and the work limits. An
+//! accepted scenario runs; a refused one gets a [`FieldError`] naming the field by its JSON
+//! path and the value.
+
+use crate::document::{model_default, Kind, Method, Scenario, BLOCK_PARAMETERS, MOTOR_PHASES};
+use crate::error::{from_value, FieldError};
+use crate::limits::*;
+use agrivib_model::parameters::parameter_index;
+use agrivib_model::simulation::{road_substep_travel, substep_count};
+use agrivib_model::{output_index, Parameters, Vehicle};
+use serde_json::{json, Value};
+
+/// The model parameters that scenario fields set, and the field (JSON path).
+const OWNED_PARAMETERS: [(&str, &str); 21] = [
+    ("speed", "speed_kmh"),
+    ("road_grade", "grade"),
+    ("road_seed", "seed"),
+    ("engine_excitation", "engine.on"),
+    ("engine_speed", "engine.speed_rpm"),
+    ("engine_force", "engine.force"),
+    ("engine_phase", "engine.phase"),
+    ("engine_order", "engine.order"),
+    ("engine_cylinders", "engine.cylinders"),
+    ("engine_strokes", "engine.strokes"),
+    ("motor_excitation", "motors.on"),
+    ("motor_speed", "motors.speed_rpm"),
+    ("motor_force", "motors.force"),
+    ("motor_pole_pairs", "motors.pole_pairs"),
+    ("motor_phase_1", "motors.phases[0]"),
+    ("motor_phase_2", "motors.phases[1]"),
+    ("motor_phase_3", "motors.phases[2]"),
+    ("motor_phase_4", "motors.phases[3]"),
+    ("motor_phase_5", "motors.phases[4]"),
+    ("motor_phase_6", "motors.phases[5]"),
+    ("block_edge", "block_edge"),
+];
+
+/// The scenario field of a model parameter (`parameters.<name>` for the rest).
+fn scenario_field(parameter: &str) -> String {
+    if let Some((_, path)) = OWNED_PARAMETERS.iter().find(|(p, _)| *p == parameter) {
+        return path.to_string();
+    }
+    for (k, names) in BLOCK_PARAMETERS.iter().enumerate() {
+        if let Some(j) = names.iter().position(|n| *n == parameter) {
+            return format!("blocks[{k}].{}", ["height", "position", "length"][j]);
+        }
+    }
+    format!("parameters.{parameter}")
+}
+
+/// Checks `value` against the model's rule for `parameter`, naming `field` if it breaks it.
+fn check_parameter(parameter: &str, value: f64, field: &str) -> Result<(), FieldError> {
+    Parameters::default()
+        .set(parameter, value)
+        .map_err(|e| FieldError::new(field, value, e.reason))
+}
+
+fn check_range(field: &str, v: f64, ok: bool, what: String) -> Result<(), FieldError> {
+    if ok && v.is_finite() {
+        Ok(())
+    } else {
+        Err(FieldError::new(field, v, format!("must be {what}")))
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario document: serde's checks (unknown fields, types), then
+    /// [`Scenario::validate`].
+    pub fn from_value(doc: &Value) -> Result<Scenario, FieldError> {
+        if !doc.is_object() {
+            // serde would read a struct from an array too, and name its elements.
+            return Err(FieldError::new(
+                "",
+                doc.clone(),
+                "must be a JSON object (a scenario)",
+            ));
+        }
+        let mut s: Scenario = from_value(doc)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every range and the rules between fields, fills in the defaults that depend on
+    /// other fields, then runs the model's own validation (its parameter rules and its
+    /// assembly) and the work limits, so that an accepted scenario runs.
+    pub fn validate(&mut self) -> Result<(), FieldError> {
+        self.check_fields()?;
+        self.fill_defaults();
+        self.check_between_fields()?;
+        let p = self.model_parameters();
+        // The model's rules, and its assembly (a geometry that makes M or K singular).
+        p.validate()
+            .and_then(|()| Vehicle::new(&p).map(|_| ()))
+            .map_err(|e| {
+                let value = if e.name == "speed" {
+                    json!(self.speed_kmh)
+                } else {
+                    json!(e.value)
+                };
+                FieldError::new(scenario_field(&e.name), value, e.reason)
+            })?;
+        if self.method == Method::Time {
+            self.check_work(&p)?;
+        }
+        Ok(())
+    }
+
+    /// Each field on its own.
+    fn check_fields(&self) -> Result<(), FieldError> {
+        if let Some(d) = &self.description {
+            if d.chars().count() > MAX_DESCRIPTION_CHARS {
+                return Err(FieldError::new(
+                    "description",
+                    format!("{}…", d.chars().take(40).collect::<String>()),
+                    format!("longer than {MAX_DESCRIPTION_CHARS} characters"),
+                ));
+            }
+        }
+        let v = self.speed_kmh;
+        check_range(
+            "speed_kmh",
+            v,
+            v > 0.0 && v <= MAX_SPEED_KMH,
+            format!("> 0 and <= {MAX_SPEED_KMH} km/h"),
+        )?;
+        check_parameter("road_seed", self.seed as f64, "seed")?;
+        let v = self.duration_s;
+        check_range(
+            "duration_s",
+            v,
+            v > 0.0 && v <= MAX_DURATION_S,
+            format!("> 0 and <= {MAX_DURATION_S} s"),
+        )?;
+        let v = self.sample_rate_hz;
+        check_range(
+            "sample_rate_hz",
+            v,
+            (MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&v),
+            format!("in [{MIN_SAMPLE_RATE_HZ}, {MAX_SAMPLE_RATE_HZ}] Hz"),
+        )?;
+        if let Some(v) = self.settle_s {
+            check_range(
+                "settle_s",
+                v,
+                v >= 0.0 && v < self.duration_s,
+                format!(">= 0 and less than duration_s = {}", self.duration_s),
+            )?;
+        }
+        self.check_sources()?;
+        self.check_blocks()?;
+        self.check_parameters()?;
+        self.check_outputs()?;
+        self.check_psd_and_series()
+    }
+
+    fn check_sources(&self) -> Result<(), FieldError> {
+        let e = &self.engine;
+        for (field, parameter, value) in [
+            ("engine.speed_rpm", "engine_speed", e.speed_rpm),
+            ("engine.force", "engine_force", e.force),
+            ("engine.phase", "engine_phase", e.phase),
+            ("engine.order", "engine_order", e.order),
+            ("engine.cylinders", "engine_cylinders", e.cylinders as f64),
+            ("engine.strokes", "engine_strokes", e.strokes as f64),
+            ("motors.speed_rpm", "motor_speed", self.motors.speed_rpm),
+            ("motors.force", "motor_force", self.motors.force),
+            (
+                "motors.pole_pairs",
+                "motor_pole_pairs",
+                self.motors.pole_pairs as f64,
+            ),
+        ] {
+            check_parameter(parameter, value, field)?;
+        }
+        for (i, &phase) in self.motors.phases.iter().enumerate() {
+            check_parameter(MOTOR_PHASES[i], phase, &format!("motors.phases[{i}]"))?;
+        }
+        Ok(())
+    }
+
+    fn check_blocks(&self) -> Result<(), FieldError> {
+        if self.kind != Kind::BlockTest {
+            if !self.blocks.is_empty() {
+                return Err(FieldError::new(
+                    "blocks",
+                    json!(self.blocks),
+                    "only for kind block_test",
+                ));
+            }
+            if let Some(edge) = self.block_edge {
+                return Err(FieldError::new(
+                    "block_edge",
+                    edge,
+                    "only for kind block_test",
+                ));
+            }
+            return Ok(());
+        }
+        if !(1..=MAX_BLOCKS).contains(&self.blocks.len()) {
+            return Err(FieldError::new(
+                "blocks",
+                json!(self.blocks),
+                "required for block_test: an array of 1 or 2 blocks {height, position, length} (m)",
+            ));
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            let [h, p, l] = BLOCK_PARAMETERS[i];
+            check_parameter(h, b.height, &format!("blocks[{i}].height"))?;
+            if let Some(v) = b.position {
+                check_parameter(p, v, &format!("blocks[{i}].position"))?;
+            }
+            if let Some(v) = b.length {
+                check_parameter(l, v, &format!("blocks[{i}].length"))?;
+            }
+        }
+        if let Some(edge) = self.block_edge {
+            check_parameter("block_edge", edge, "block_edge")?;
+        }
+        Ok(())
+    }
+
+    fn check_parameters(&self) -> Result<(), FieldError> {
+        for (name, &value) in &self.parameters {
+            let field = format!("parameters.{name}");
+            if BLOCK_PARAMETERS.iter().flatten().any(|n| n == name) {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    "blocks are given in `blocks` ([{height, position, length}])",
+                ));
+            }
+            if let Some((_, home)) = OWNED_PARAMETERS.iter().find(|(p, _)| p == name) {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    format!("set by the scenario field `{home}`: give it there (speed_kmh in km/h, grade as a letter)"),
+                ));
+            }
+            if parameter_index(name).is_none() {
+                return Err(FieldError::new(
+                    field,
+                    value,
+                    "unknown parameter (the names are those of the model's parameter table)",
+                ));
+            }
+            check_parameter(name, value, &field)?;
+        }
+        Ok(())
+    }
+
+    fn check_outputs(&self) -> Result<(), FieldError> {
+        if !(1..=MAX_OUTPUTS).contains(&self.outputs.len()) {
+            return Err(FieldError::new(
+                "outputs",
+                json!(self.outputs),
+                format!("must be an array of 1 to {MAX_OUTPUTS} output names"),
+            ));
+        }
+        for (i, name) in self.outputs.iter().enumerate() {
+            let field = format!("outputs[{i}]");
+            if output_index(name).is_none() {
+                return Err(FieldError::new(
+                    field,
+                    name.as_str(),
+                    "unknown output (the names are those of the model's output table, e.g. a_cab, F_tyre_1, z_a_ddot)",
+                ));
+            }
+            if self.outputs[..i].contains(name) {
+                return Err(FieldError::new(field, name.as_str(), "given twice"));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_psd_and_series(&self) -> Result<(), FieldError> {
+        let v = self.psd.segment_s;
+        check_range(
+            "psd.segment_s",
+            v,
+            v > 0.0 && v <= MAX_SEGMENT_S,
+            format!("> 0 and <= {MAX_SEGMENT_S} s"),
+        )?;
+        let nyquist = self.sample_rate_hz / 2.0;
+        if let Some(v) = self.psd.max_frequency_hz {
+            check_range(
+                "psd.max_frequency_hz",
+                v,
+                v > 0.0 && v <= nyquist,
+                format!("> 0 and <= the Nyquist frequency sample_rate_hz / 2 = {nyquist} Hz"),
+            )?;
+        }
+        if let Some(rate_hz) = self.time_series.as_ref().and_then(|t| t.rate_hz) {
+            let decimation = self.sample_rate_hz / rate_hz;
+            if !(rate_hz > 0.0
+                && rate_hz <= self.sample_rate_hz
+                && (decimation - decimation.round()).abs() <= 1e-9 * decimation)
+            {
+                return Err(FieldError::new(
+                    "time_series.rate_hz",
+                    rate_hz,
+                    format!("must divide sample_rate_hz = {} Hz a whole number of times (every k-th sample is kept)", self.sample_rate_hz),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The defaults that depend on other fields, so that the scenario as run states them.
+    fn fill_defaults(&mut self) {
+        let sources_on = self.kind == Kind::Compare;
+        self.settle_s.get_or_insert(self.kind.default_settle_s());
+        self.engine.on.get_or_insert(sources_on);
+        self.motors.on.get_or_insert(sources_on);
+        self.psd
+            .max_frequency_hz
+            .get_or_insert(self.sample_rate_hz / 2.0);
+        if let Some(ts) = &mut self.time_series {
+            ts.rate_hz.get_or_insert(self.sample_rate_hz);
+        }
+        if self.kind == Kind::BlockTest {
+            let p = Parameters::default();
+            for (i, b) in self.blocks.iter_mut().enumerate() {
+                b.position
+                    .get_or_insert(model_default(BLOCK_PARAMETERS[i][1]));
+                b.length
+                    .get_or_insert(model_default(BLOCK_PARAMETERS[i][2]));
+            }
+            self.block_edge.get_or_insert(p.block_edge);
+        }
+    }
+
+    /// The checks between fields, once the defaults are filled in.
+    fn check_between_fields(&self) -> Result<(), FieldError> {
+        if self.kind == Kind::BlockTest && self.method == Method::Spectral {
+            return Err(FieldError::new(
+                "method",
+                "spectral",
+                "the spectral method needs a stationary random road: random_road or compare only",
+            ));
+        }
+        if self.kind == Kind::Compare && !self.engine_on() && !self.motors_on() {
+            return Err(FieldError::new(
+                "engine.on",
+                false,
+                "compare runs with the engine and motors and without: turn one of them on",
+            ));
+        }
+        if self.method == Method::Spectral && self.time_series.is_some() {
+            return Err(FieldError::new(
+                "time_series",
+                json!(self.time_series),
+                "the spectral method has no time history",
+            ));
+        }
+        if self.analysed_samples() < MIN_ANALYSED_SAMPLES {
+            return Err(FieldError::new(
+                "settle_s",
+                self.settle_s(),
+                format!(
+                    "leaves {} samples to analyse; at least {MIN_ANALYSED_SAMPLES} are needed (lengthen duration_s)",
+                    self.analysed_samples()
+                ),
+            ));
+        }
+        if self.segment_length() < MIN_SEGMENT_LENGTH {
+            return Err(FieldError::new(
+                "psd.segment_s",
+                self.psd.segment_s,
+                format!(
+                    "gives segments of {} samples at {} Hz; at least {MIN_SEGMENT_LENGTH} are needed",
+                    self.segment_length(),
+                    self.sample_rate_hz
+                ),
+            ));
+        }
+        let df = self.sample_rate_hz / self.segment_length() as f64;
+        let max_frequency_hz = self.max_frequency_hz();
+        let bins =
+            ((max_frequency_hz / df).floor() as usize + 1).min(self.segment_length() / 2 + 1);
+        if bins * self.outputs.len() > MAX_PSD_VALUES {
+            return Err(FieldError::new(
+                "psd.max_frequency_hz",
+                max_frequency_hz,
+                format!(
+                    "{bins} bins of {df} Hz for each of {} outputs is over the limit of {MAX_PSD_VALUES} values: a lower max_frequency_hz or shorter psd.segment_s",
+                    self.outputs.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The limits on a simulation's size, and tones the sample rate can carry.
+    fn check_work(&self, p: &Parameters) -> Result<(), FieldError> {
+        let steps = self.steps() as f64;
+        if steps > MAX_SAMPLES as f64 {
+            return Err(FieldError::new(
+                "duration_s",
+                self.duration_s,
+                format!("duration_s × sample_rate_hz = {steps} steps is over the limit of {MAX_SAMPLES}"),
+            ));
+        }
+        let stored = (steps + 1.0) * self.outputs.len() as f64;
+        if stored > MAX_STORED_VALUES as f64 {
+            return Err(FieldError::new(
+                "outputs",
+                json!(self.outputs),
+                format!("{stored} samples over all outputs is over the limit of {MAX_STORED_VALUES}: fewer outputs or a shorter run"),
+            ));
+        }
+        if let Some(travel) = road_substep_travel(p) {
+            // The stepper's own sub-step rule, ahead of building a road.
+            let per_step = substep_count(p, 1.0 / self.sample_rate_hz) as f64;
+            if steps * per_step > MAX_SUBSTEPS as f64 {
+                return Err(FieldError::new(
+                    "duration_s",
+                    self.duration_s,
+                    format!(
+                        "{} exact sub-steps (the road is followed every {travel} m) is over the limit of {MAX_SUBSTEPS}",
+                        steps * per_step
+                    ),
+                ));
+            }
+        }
+        let nyquist = self.sample_rate_hz / 2.0;
+        for (on, name, f) in [
+            (self.engine_on(), "engine", p.engine_frequency()),
+            (self.motors_on(), "motor", p.motor_frequency()),
+        ] {
+            if on && f >= nyquist {
+                return Err(FieldError::new(
+                    "sample_rate_hz",
+                    self.sample_rate_hz,
+                    format!(
+                        "the {name} tone at {f} Hz needs sample_rate_hz > {} Hz (twice the tone)",
+                        2.0 * f
+                    ),
+                ));
+            }
+        }
+        if let Some(ts) = &self.time_series {
+            let k = self.decimation(ts);
+            let values = (self.steps() / k + 1) * self.outputs.len();
+            if values > MAX_TIME_SERIES_VALUES {
+                return Err(FieldError::new(
+                    "time_series.rate_hz",
+                    self.series_rate_hz(ts),
+                    format!("gives {values} values over all outputs, over the limit of {MAX_TIME_SERIES_VALUES}: a lower rate or a shorter run"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
