@@ -1,0 +1,350 @@
+//! The ISO 2631-1 frequency weighting Wk and the comfort measures built on it.
+
+use std::f64::consts::PI;
+
+use num_complex::Complex64;
+use super::check_sample_rate;
+use super::fft::{self, fast_fft_length};
+use super::stats::{mtvv, rms, vdv};
+
+// ISO 2631-1:1997 Table 3 / ISO 8041-1:2017 Table 3 parameters of Wk, Hz and dimensionless.
+/// High-pass corner of the band limiting, Hz.
+pub const WK_F1_HZ: f64 = 0.4;
+/// Low-pass corner of the band limiting, Hz.
+pub const WK_F2_HZ: f64 = 100.0;
+/// a-v transition: zero (f3) and pole (f4) frequencies, Hz, and the pole's quality factor Q4.
+pub const WK_F3_HZ: f64 = 12.5;
+pub const WK_F4_HZ: f64 = 12.5;
+pub const WK_Q4: f64 = 0.63;
+/// Upward step: zero (f5, Q5) and pole (f6, Q6), Hz and dimensionless.
+pub const WK_F5_HZ: f64 = 2.37;
+pub const WK_Q5: f64 = 0.91;
+pub const WK_F6_HZ: f64 = 3.35;
+pub const WK_Q6: f64 = 0.91;
+
+/// The ISO 2631-1:1997 (and ISO 8041-1:2017) frequency weighting Wk, vertical whole-body
+/// vibration, seated, as its analogue transfer function evaluated at `s = j 2π f_hz`
+/// (dimensionless, complex; `f_hz` may be negative, giving the complex conjugate):
+///
+/// ```text
+/// Wk = Hh Hl Ht Hs
+/// Hh = s² / (s² + ω1 s / Q1 + ω1²)                               band limiting, high pass
+/// Hl = ω2² / (s² + ω2 s / Q2 + ω2²)                              band limiting, low pass
+/// Ht = (1 + s/ω3) / (1 + s / (Q4 ω4) + s²/ω4²)                   a-v transition
+/// Hs = (ω5/ω6)² (1 + s / (Q5 ω5) + s²/ω5²) / (1 + s / (Q6 ω6) + s²/ω6²)   upward step
+/// ```
+///
+/// with `ωi = 2π fi`, f1 = 0.4 Hz, f2 = 100 Hz, Q1 = Q2 = 1/√2 (Butterworth), f3 = f4 = 12.5 Hz,
+/// Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91, gain 1.
+pub fn wk_weighting(f_hz: f64) -> Complex64 {
+    let s = Complex64::new(0.0, 2.0 * PI * f_hz);
+    let w = |f: f64| 2.0 * PI * f;
+    let (w1, w2, w3, w4, w5, w6) = (
+        w(WK_F1_HZ),
+        w(WK_F2_HZ),
+        w(WK_F3_HZ),
+        w(WK_F4_HZ),
+        w(WK_F5_HZ),
+        w(WK_F6_HZ),
+    );
+    let q_butterworth = std::f64::consts::FRAC_1_SQRT_2;
+    let high_pass = s * s / (s * s + s * (w1 / q_butterworth) + w1 * w1);
+    let low_pass = w2 * w2 / (s * s + s * (w2 / q_butterworth) + w2 * w2);
+    let transition = (1.0 + s / w3) / (1.0 + s / (WK_Q4 * w4) + s * s / (w4 * w4));
+    let step = (1.0 + s / (WK_Q5 * w5) + s * s / (w5 * w5))
+        / (1.0 + s / (WK_Q6 * w6) + s * s / (w6 * w6))
+        * ((w5 / w6) * (w5 / w6));
+    high_pass * low_pass * transition * step
+}
+
+/// The transform length the Wk weighting pads a record of `n` samples to: the smallest
+/// `2^a 3^b 5^c` ≥ 2n ([`fast_fft_length`]); 0 for an empty record.
+pub fn wk_padded_length(n: usize) -> usize {
+    if n == 0 {
+        0
+    } else {
+        fast_fft_length(2 * n)
+    }
+}
+
+/// The Wk-weighted signal (same unit as `x`), by applying `wk_weighting` in the frequency
+/// domain: `x` is zero-padded to `L = wk_padded_length(len(x))`, the smallest length ≥
+/// 2 len(x) whose only prime factors are 2, 3 and 5 (until 2026-12 the next power of two;
+/// the results differ only by what wraps round, below 1e-12 of the weighted RMS, VDV and MTVV
+/// of records longer than a few seconds), transformed, each bin k multiplied by Wk at its
+/// frequency (`k fs / L`, negative above `L/2`), transformed back, and the first len(x)
+/// samples kept. The padding keeps the response to the end of the record from wrapping round
+/// onto its start (the circular convolution then only wraps lags longer than the record,
+/// where Wk's response, slowest pole e^(-1.78 t/s), has died out), so the result is that of
+/// the analogue weighting started at rest at the first sample, as far as sampled data can
+/// hold it: Wk is cut off at Nyquist, so the response to a pulse rings a little ahead of it
+/// too (a few 1e-6 of its peak at 200 Hz, less at higher rates, since |Wk(fs/2)| falls). Wk's
+/// zero at DC removes the mean. At the Nyquist bin (even L) a real signal can carry only the
+/// real part of Wk, which is what is applied there. This is what numpy's
+/// `irfft(rfft(x, L) * Wk(rfftfreq(L, 1/fs)), L)[:len(x)]` gives.
+///
+/// The FFT plans and the weights are shared with every other call (see
+/// [`super::fft`]); [`wk_weighted_many`] weighs several records two to a transform.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn wk_weighted(x: &[f64], sample_rate_hz: f64) -> Vec<f64> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("wk_weighted: {e}");
+    }
+    let mut out = vec![Vec::new()];
+    weigh_pair(x, None, sample_rate_hz, &mut out, &mut Vec::new());
+    out.pop().unwrap_or_default()
+}
+
+/// `wk_weighted` of each record, two records of the same length to one complex transform
+/// (the first as its real part, the second as its imaginary part: Wk is the transform of a
+/// real response, so the weighted pair comes back as real and imaginary part). Each record
+/// is scaled by a power of two (exactly) to an amplitude near 1 before it is packed, so that
+/// a large record does not bury a small one in its rounding: the results equal
+/// `wk_weighted` of each record to rounding (~1e-15 of each record's own amplitude).
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn wk_weighted_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Vec<f64>> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("wk_weighted_many: {e}");
+    }
+    let mut out: Vec<Vec<f64>> = vec![Vec::new(); records.len()];
+    let mut buffer = Vec::new();
+    for (a, b) in pairs_of_equal_length(records) {
+        let mut pair = vec![Vec::new(), Vec::new()];
+        weigh_pair(
+            records[a],
+            b.map(|b| records[b]),
+            sample_rate_hz,
+            &mut pair,
+            &mut buffer,
+        );
+        if let Some(b) = b {
+            out[b] = pair.pop().unwrap_or_default();
+        }
+        out[a] = pair.swap_remove(0);
+    }
+    out
+}
+
+/// The records paired in order, each with the next unpaired record of its length (the last
+/// of an odd count of a length alone).
+fn pairs_of_equal_length(records: &[&[f64]]) -> Vec<(usize, Option<usize>)> {
+    let mut used = vec![false; records.len()];
+    let mut pairs = Vec::new();
+    for a in 0..records.len() {
+        if used[a] {
+            continue;
+        }
+        used[a] = true;
+        let b = (a + 1..records.len()).find(|&b| !used[b] && records[b].len() == records[a].len());
+        if let Some(b) = b {
+            used[b] = true;
+        }
+        pairs.push((a, b));
+    }
+    pairs
+}
+
+/// The power of two nearest above the largest magnitude of `x` (1 for a record of zeros or
+/// of non-finite values): dividing by it is exact and brings the record to within [0.5, 1].
+fn power_of_two_scale(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return 1.0;
+    }
+    let e = m.log2().ceil().clamp(-1000.0, 1000.0) as i32;
+    2f64.powi(e)
+}
+
+/// Weighs `a` (and `b`, of the same length, packed as the imaginary part) into `out[0]`
+/// (and `out[1]`), reusing `buffer`.
+fn weigh_pair(
+    a: &[f64],
+    b: Option<&[f64]>,
+    sample_rate_hz: f64,
+    out: &mut [Vec<f64>],
+    buffer: &mut Vec<Complex64>,
+) {
+    let n = a.len();
+    if n == 0 {
+        out.iter_mut().for_each(Vec::clear);
+        return;
+    }
+    let len = wk_padded_length(n);
+    // Powers of two: exact, so a record alone weighs the same as unscaled.
+    let (scale_a, scale_b) = (
+        power_of_two_scale(a),
+        b.map_or(1.0, power_of_two_scale),
+    );
+    let (inv_a, inv_b) = (1.0 / scale_a, 1.0 / scale_b);
+    buffer.clear();
+    buffer.reserve_exact(len);
+    match b {
+        Some(b) => buffer.extend(
+            a.iter()
+                .zip(b)
+                .map(|(&p, &q)| Complex64::new(p * inv_a, q * inv_b)),
+        ),
+        None => buffer.extend(a.iter().map(|&p| Complex64::new(p * inv_a, 0.0))),
+    }
+    buffer.resize(len, Complex64::new(0.0, 0.0));
+    let forward = fft::forward(len);
+    let inverse = fft::inverse(len);
+    let mut scratch =
+        vec![Complex64::new(0.0, 0.0); forward.get_inplace_scratch_len().max(inverse.get_inplace_scratch_len())];
+    forward.process_with_scratch(buffer, &mut scratch);
+    let weights = fft::wk_half_spectrum(len, sample_rate_hz);
+    let (low, high) = buffer.split_at_mut(len / 2 + 1);
+    for (z, w) in low.iter_mut().zip(weights.iter()) {
+        *z *= w;
+    }
+    // Bin len - k (k = 1 .. ceil(len/2) - 1) carries the conjugate weight of bin k.
+    for (z, w) in high.iter_mut().rev().zip(weights[1..].iter()) {
+        *z *= w.conj();
+    }
+    inverse.process_with_scratch(buffer, &mut scratch);
+    drop(scratch);
+    let norm = len as f64;
+    out[0].clear();
+    out[0].extend(buffer[..n].iter().map(|z| z.re / norm * scale_a));
+    if b.is_some() {
+        out[1].clear();
+        out[1].extend(buffer[..n].iter().map(|z| z.im / norm * scale_b));
+    }
+}
+
+/// `wk_weighted` with a transform length `len` ≥ len(x) of the caller's choice, planned and
+/// weighted afresh: the implementation before the shared plans, kept as the tests' reference.
+#[cfg(test)]
+pub(crate) fn wk_weighted_padded(x: &[f64], sample_rate_hz: f64, len: usize) -> Vec<f64> {
+    if x.is_empty() {
+        return Vec::new();
+    }
+    let mut planner = rustfft::FftPlanner::new();
+    let forward = planner.plan_fft_forward(len);
+    let inverse = planner.plan_fft_inverse(len);
+
+    let mut buffer: Vec<Complex64> = x
+        .iter()
+        .map(|&v| Complex64::new(v, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(len)
+        .collect();
+    forward.process(&mut buffer);
+    for (k, b) in buffer.iter_mut().enumerate() {
+        let bin = if k <= len / 2 {
+            k as f64
+        } else {
+            k as f64 - len as f64
+        };
+        *b *= wk_weighting(bin * sample_rate_hz / len as f64);
+    }
+    inverse.process(&mut buffer);
+    buffer[..x.len()]
+        .iter()
+        .map(|b| b.re / len as f64)
+        .collect()
+}
+
+/// ISO 2631-1 comfort measures of a vertical seat acceleration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comfort {
+    /// RMS of the Wk-weighted acceleration, m/s².
+    pub weighted_rms: f64,
+    /// Vibration dose value of the Wk-weighted acceleration, m/s^1.75.
+    pub vdv: f64,
+    /// Maximum transient vibration value: largest 1 s running RMS (linear integration) of the
+    /// Wk-weighted acceleration, m/s².
+    pub mtvv: f64,
+    /// ISO 2631-1 Annex C comfort reaction for `weighted_rms` (see `comfort_reaction`).
+    pub reaction: &'static str,
+}
+
+/// The ISO 2631-1 comfort measures of the vertical acceleration `x` (m/s²) sampled at
+/// `sample_rate_hz`: it is weighted with `wk_weighted` (so the weighting starts at rest at the
+/// first sample: leave a start-up transient out of `x` before calling), then `rms`, `vdv` and
+/// `mtvv` of the weighted signal and the reaction of its RMS.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn comfort(x: &[f64], sample_rate_hz: f64) -> Comfort {
+    measures(&wk_weighted(x, sample_rate_hz), sample_rate_hz)
+}
+
+/// `comfort` of each record, with the records weighted two to a transform
+/// ([`wk_weighted_many`]): the results equal `comfort` of each record to rounding (weighted
+/// RMS, VDV and MTVV to ~1e-15 relative). One weighted record at a time is held beside the
+/// transform buffer.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("comfort_many: {e}");
+    }
+    let mut out: Vec<Option<Comfort>> = vec![None; records.len()];
+    let mut buffer = Vec::new();
+    let mut pair = vec![Vec::new(), Vec::new()];
+    for (a, b) in pairs_of_equal_length(records) {
+        weigh_pair(
+            records[a],
+            b.map(|b| records[b]),
+            sample_rate_hz,
+            &mut pair,
+            &mut buffer,
+        );
+        out[a] = Some(measures(&pair[0], sample_rate_hz));
+        if let Some(b) = b {
+            out[b] = Some(measures(&pair[1], sample_rate_hz));
+        }
+    }
+    out.into_iter().flatten().collect()
+}
+
+fn measures(weighted: &[f64], sample_rate_hz: f64) -> Comfort {
+    let weighted_rms = rms(weighted);
+    Comfort {
+        weighted_rms,
+        vdv: vdv(weighted, sample_rate_hz),
+        mtvv: mtvv(weighted, sample_rate_hz),
+        reaction: comfort_reaction(weighted_rms),
+    }
+}
+
+/// ISO 2631-1:1997 Annex C likely reaction to a weighted RMS acceleration (m/s²) in
+/// public transport. The standard's bands overlap (less than 0.315 m/s² not uncomfortable,
+/// 0.315 to 0.63 a little, 0.5 to 1 fairly, 0.8 to 1.6 uncomfortable, 1.25 to 2.5 very, more
+/// than 2 extremely uncomfortable); this returns the label of the band with the highest lower
+/// bound that the value reaches, i.e. the most severe reaction the standard gives for it:
+///
+/// | weighted RMS, m/s² | label |
+/// |---|---|
+/// | < 0.315 | "not uncomfortable" |
+/// | 0.315 ≤ a < 0.5 | "a little uncomfortable" |
+/// | 0.5 ≤ a < 0.8 | "fairly uncomfortable" |
+/// | 0.8 ≤ a < 1.25 | "uncomfortable" |
+/// | 1.25 ≤ a ≤ 2 | "very uncomfortable" |
+/// | > 2 | "extremely uncomfortable" |
+///
+/// A NaN (no valid measurement) gives "undefined".
+pub fn comfort_reaction(weighted_rms: f64) -> &'static str {
+    let a = weighted_rms;
+    if a.is_nan() {
+        "undefined"
+    } else if a < 0.315 {
+        "not uncomfortable"
+    } else if a < 0.5 {
+        "a little uncomfortable"
+    } else if a < 0.8 {
+        "fairly uncomfortable"
+    } else if a < 1.25 {
+        "uncomfortable"
+    } else if a <= 2.0 {
+        "very uncomfortable"
+    } else {
+        "extremely uncomfortable"
+    }
+}
