@@ -57,25 +57,33 @@ pub fn wk_weighting(f_hz: f64) -> Complex64 {
     high_pass * low_pass * transition * step
 }
 
-/// The transform length the Wk weighting pads a record of `n` samples to: the smallest
-/// `2^a 3^b 5^c` ≥ 2n ([`fast_fft_length`]); 0 for an empty record.
-pub fn wk_padded_length(n: usize) -> usize {
+/// Lag after which Wk's impulse response has died out, s: its slowest poles (the 0.4 Hz
+/// Butterworth high pass) decay as e^(-2π 0.4 t / √2) = e^(-1.78 t/s), below 4e-16 of their
+/// start after 20 s. The padding leaves at least this much room before what wraps round.
+pub const WK_RESPONSE_DURATION_S: f64 = 20.0;
+
+/// The transform length the Wk weighting pads a record of `n` samples at `sample_rate_hz` to:
+/// the smallest `2^a 3^b 5^c` ([`fast_fft_length`]) ≥ `n + max(n, m)`, m the samples in
+/// [`WK_RESPONSE_DURATION_S`]; 0 for an empty record.
+pub fn wk_padded_length(n: usize, sample_rate_hz: f64) -> usize {
     if n == 0 {
-        0
-    } else {
-        fast_fft_length(2 * n)
+        return 0;
     }
+    // `as usize` saturates; the rate is checked finite and > 0 by the callers.
+    let response = (WK_RESPONSE_DURATION_S * sample_rate_hz).ceil() as usize;
+    fast_fft_length(n.saturating_add(n.max(response)))
 }
 
 /// The Wk-weighted signal (same unit as `x`), by applying `wk_weighting` in the frequency
-/// domain: `x` is zero-padded to `L = wk_padded_length(len(x))`, the smallest length ≥
-/// 2 len(x) whose only prime factors are 2, 3 and 5 (until 2026-12 the next power of two;
-/// the results differ only by what wraps round, below 1e-12 of the weighted RMS, VDV and MTVV
-/// of records longer than a few seconds), transformed, each bin k multiplied by Wk at its
-/// frequency (`k fs / L`, negative above `L/2`), transformed back, and the first len(x)
-/// samples kept. The padding keeps the response to the end of the record from wrapping round
-/// onto its start (the circular convolution then only wraps lags longer than the record,
-/// where Wk's response, slowest pole e^(-1.78 t/s), has died out), so the result is that of
+/// domain: `x` is zero-padded to `L = wk_padded_length(len(x), fs)`, the smallest length
+/// whose only prime factors are 2, 3 and 5 and that is at least 2 len(x) and len(x) + 20 s
+/// of samples (until 2026-12: the next power of two ≥ 2 len(x); the weighted RMS, VDV and
+/// MTVV of the presets' records are the same to 1e-12), transformed, each bin k multiplied by
+/// Wk at its frequency (`k fs / L`, negative above `L/2`), transformed back, and the first
+/// len(x) samples kept. The padding keeps the response to the end of the record from wrapping
+/// round onto its start (the circular convolution then only wraps lags longer than the record
+/// and than [`WK_RESPONSE_DURATION_S`], where Wk's response, slowest pole e^(-1.78 t/s), has
+/// died out), so the result is that of
 /// the analogue weighting started at rest at the first sample, as far as sampled data can
 /// hold it: Wk is cut off at Nyquist, so the response to a pulse rings a little ahead of it
 /// too (a few 1e-6 of its peak at 200 Hz, less at higher rates, since |Wk(fs/2)| falls). Wk's
@@ -173,7 +181,7 @@ fn weigh_pair(
         out.iter_mut().for_each(Vec::clear);
         return;
     }
-    let len = wk_padded_length(n);
+    let len = wk_padded_length(n, sample_rate_hz);
     // Powers of two: exact, so a record alone weighs the same as unscaled.
     let (scale_a, scale_b) = (
         power_of_two_scale(a),
