@@ -64,6 +64,27 @@ pub struct Discretisation {
     pub harmonic: HarmonicMatrix,
     pub gamma0: InputMatrix,
     pub gamma1: InputMatrix,
+    /// The columns of `[Φ G Γ0 Γ1]` side by side, each a contiguous array of the state's
+    /// length: what [`Discretisation::step_fused`] runs over.
+    columns: Vec<[f64; STATE_COUNT]>,
+}
+
+/// The new state `Σ_j columns[j] values[j]`, skipping the values that are exactly 0 (a term
+/// `column · 0` adds nothing, so the sum is the same). One pass over contiguous columns with
+/// the sum held in registers: the whole of an exact step's arithmetic. Generic in the sizes.
+#[inline]
+pub fn accumulate_columns<const N: usize>(
+    sum: &mut [f64; N],
+    columns: &[[f64; N]],
+    values: &[f64],
+) {
+    for (column, &v) in columns.iter().zip(values) {
+        if v != 0.0 {
+            for i in 0..N {
+                sum[i] += column[i] * v;
+            }
+        }
+    }
 }
 
 impl Discretisation {
@@ -88,8 +109,12 @@ impl Discretisation {
         big.view_mut((n + k, n + k + m), (m, m))
             .fill_with_identity();
         let e = (big * h).exp();
+        let columns = (0..size)
+            .map(|j| std::array::from_fn(|i| e[(i, j)]))
+            .collect();
         Discretisation {
             step: h,
+            columns,
             phi: e.fixed_view::<STATE_COUNT, STATE_COUNT>(0, 0).into_owned(),
             harmonic: e
                 .fixed_view::<STATE_COUNT, HARMONIC_COUNT>(0, n)
@@ -107,6 +132,20 @@ impl Discretisation {
     #[inline]
     pub fn step(&self, x: &State, w0: &Harmonics, u0: &Input, du: &Input) -> State {
         self.phi * x + self.harmonic * w0 + self.gamma0 * u0 + self.gamma1 * du
+    }
+
+    /// [`Discretisation::step`] in one pass over the columns of `[Φ G Γ0 Γ1]`, skipping zero
+    /// values: the same sum to rounding (the terms are added in another order), at the cost
+    /// of the bare products.
+    #[inline]
+    pub fn step_fused(&self, x: &State, w0: &Harmonics, u0: &Input, du: &Input) -> State {
+        let (n, k, m) = (STATE_COUNT, HARMONIC_COUNT, INPUT_COUNT);
+        let mut sum = [0.0; STATE_COUNT];
+        accumulate_columns(&mut sum, &self.columns[..n], x.as_slice());
+        accumulate_columns(&mut sum, &self.columns[n..n + k], w0.as_slice());
+        accumulate_columns(&mut sum, &self.columns[n + k..n + k + m], u0.as_slice());
+        accumulate_columns(&mut sum, &self.columns[n + k + m..], du.as_slice());
+        State::from_column_slice(&sum)
     }
 
     /// One exact step with inputs held (zero-order hold) and no built-in sources.
@@ -130,6 +169,25 @@ pub struct DiscretisationCache {
 }
 
 impl DiscretisationCache {
+    /// The discretisation for step length `h`, as [`DiscretisationCache::get`], borrowed:
+    /// the step length used last is found first, without touching the cache's order.
+    pub fn get_ref(
+        &mut self,
+        a: &StateMatrix,
+        b: &InputMatrix,
+        sources: &HarmonicSources,
+        h: f64,
+    ) -> &Discretisation {
+        let last_matches = self
+            .entries
+            .last()
+            .is_some_and(|d| (d.step - h).abs() <= STEP_MATCH_RELATIVE * h);
+        if !last_matches {
+            self.get(a, b, sources, h);
+        }
+        self.entries.last().expect("get leaves the entry last")
+    }
+
     pub fn get(
         &mut self,
         a: &StateMatrix,

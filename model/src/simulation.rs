@@ -8,12 +8,12 @@
 //! of road travel (and an eighth of a block edge), over which the road displacement and
 //! velocity vary linearly between their exact values (first-order hold, integrated exactly).
 
-use crate::exact::{DiscretisationCache, HarmonicInputs, HarmonicSources};
+use crate::exact::{DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
 use crate::parameters::{ParameterError, Parameters};
 use crate::road::Road;
 use crate::state_space::{
-    Input, State, StateSpace, ENGINE_FORCE, MOTOR_FORCE, OUTPUT_COUNT, ROAD_DISPLACEMENT,
-    ROAD_VELOCITY,
+    Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
+    ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
 };
 use crate::vehicle::WHEEL_COUNT;
 use std::f64::consts::PI;
@@ -118,23 +118,54 @@ pub enum StepError {
     BadInput { index: usize, value: f64 },
 }
 
+/// The built-in sources at one time: the generator states of the tones that are on (the
+/// others 0: their input columns are 0) and the road inputs (0 elsewhere).
+#[derive(Debug, Clone, Copy)]
+struct SourcesAt {
+    /// time since the start, s (NaN: nothing held)
+    time: f64,
+    harmonics: Harmonics,
+    road: Input,
+}
+
+impl SourcesAt {
+    const NONE: SourcesAt = SourcesAt {
+        time: f64::NAN,
+        harmonics: Harmonics::new(0.0, 0.0, 0.0, 0.0),
+        road: Input::from_array_storage(nalgebra::ArrayStorage([[0.0; INPUT_COUNT]; 1])),
+    };
+}
+
 /// A running simulation: the model, the state and the time since the start.
+///
+/// Each step evaluates the road and the tones once per sub-step boundary and keeps the values
+/// at its end for the next step and for the outputs, so a run of steps evaluates the sources
+/// once a sample; the step's products are one pass over the columns of `[Φ G Γ0 Γ1]`
+/// ([`crate::exact::accumulate_columns`]).
 #[derive(Debug, Clone)]
 pub struct Simulator {
     model: Arc<Model>,
     state: State,
     time: f64,
     cache: DiscretisationCache,
+    /// whether the engine tone and the motor tone reach any input
+    tones_on: [bool; 2],
+    /// the sources at `sources.time` (the end of the last step)
+    sources: SourcesAt,
 }
 
 impl Simulator {
     /// At rest in static equilibrium at time 0.
     pub fn new(model: Arc<Model>) -> Self {
+        let s = &model.sources.to_inputs;
+        let on = |j: usize| s.column(j).iter().chain(s.column(j + 1).iter()).any(|v| *v != 0.0);
         Simulator {
+            tones_on: [on(0), on(2)],
             model,
             state: State::zeros(),
             time: 0.0,
             cache: DiscretisationCache::default(),
+            sources: SourcesAt::NONE,
         }
     }
 
@@ -157,48 +188,90 @@ impl Simulator {
         self.time = time;
     }
 
+    /// The sources at time `t`: the same values as `Model::source_inputs` (the tones
+    /// `sin_cos(ω t)`, the road `Road::wheel_inputs(t)`).
+    fn sources_at(&self, t: f64) -> SourcesAt {
+        let sources = &self.model.sources;
+        let mut harmonics = Harmonics::zeros();
+        if self.tones_on[0] {
+            let (s, c) = (sources.engine_omega * t).sin_cos();
+            harmonics[0] = s;
+            harmonics[1] = c;
+        }
+        if self.tones_on[1] {
+            let (s, c) = (sources.motor_omega * t).sin_cos();
+            harmonics[2] = s;
+            harmonics[3] = c;
+        }
+        let road = match &self.model.road {
+            Some(road) => road_inputs(road, t),
+            None => Input::zeros(),
+        };
+        SourcesAt {
+            time: t,
+            harmonics,
+            road,
+        }
+    }
+
+    /// The sources now, from the last step's end when it is now.
+    fn sources_now(&self) -> SourcesAt {
+        if self.sources.time == self.time {
+            self.sources
+        } else {
+            self.sources_at(self.time)
+        }
+    }
+
     /// Advances by `h` with external inputs `external + τ slope` over the step (τ from its
     /// start; `slope` zero for a held input), added to the built-in sources.
     pub fn step(&mut self, h: f64, external: &Input, slope: &Input) -> Result<(), StepError> {
         if !(h > 0.0 && h <= MAX_STEP) {
             return Err(StepError::BadStep(h));
         }
-        for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
-            if !value.is_finite() {
-                return Err(StepError::BadInput {
-                    index: index % external.len(),
-                    value,
-                });
-            }
-        }
-        let model = &self.model;
-        let ss = &model.space;
-        let n = model.substeps(h);
-        let dt = h / n as f64;
-        let d = self.cache.get(&ss.a, &ss.b, &model.sources, dt);
-        let start = self.time;
-        let mut x = self.state;
-        match &model.road {
-            None => {
-                let w = model.sources.state_at(start);
-                x = d.step(&x, &w, external, slope);
-            }
-            Some(road) => {
-                let mut road_a = road_inputs(road, start);
-                for k in 0..n {
-                    let ta = start + k as f64 * dt;
-                    let tb = start + (k + 1) as f64 * dt;
-                    let road_b = road_inputs(road, tb);
-                    let u0 = external + slope * (ta - start) + road_a;
-                    let du = slope + (road_b - road_a) / dt;
-                    x = d.step(&x, &model.sources.state_at(ta), &u0, &du);
-                    road_a = road_b;
+        // v - v is 0 for a finite v and NaN otherwise: one sum tells whether all are finite.
+        let check = external
+            .iter()
+            .chain(slope.iter())
+            .fold(0.0, |acc, v| acc + (v - v));
+        if check != 0.0 {
+            for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
+                if !value.is_finite() {
+                    return Err(StepError::BadInput {
+                        index: index % external.len(),
+                        value,
+                    });
                 }
             }
         }
+        let n = self.model.substeps(h);
+        let dt = h / n as f64;
+        let start = self.time;
+        let mut at = self.sources_now();
+        let mut x = self.state;
+        for k in 0..n {
+            let ta = start + k as f64 * dt;
+            let tb = start + (k + 1) as f64 * dt;
+            let next = self.sources_at(tb);
+            let u0 = external + slope * (ta - start) + at.road;
+            let du = slope + (next.road - at.road) / dt;
+            let model = &self.model;
+            let d = self
+                .cache
+                .get_ref(&model.space.a, &model.space.b, &model.sources, dt);
+            x = d.step_fused(&x, &at.harmonics, &u0, &du);
+            at = next;
+        }
         self.state = x;
         self.time = start + h;
+        self.sources = at;
         Ok(())
+    }
+
+    /// The inputs now: `external` plus the built-in sources.
+    fn inputs_now(&self, external: &Input) -> Input {
+        let at = self.sources_now();
+        external + (self.model.sources.to_inputs * at.harmonics + at.road)
     }
 
     /// All outputs now, with the external inputs `external` (the values held over the step
@@ -209,9 +282,19 @@ impl Simulator {
         y
     }
 
+    /// All outputs now (as [`Simulator::outputs`]), written into `y` (length
+    /// [`OUTPUT_COUNT`]).
     pub fn outputs_into(&self, external: &Input, y: &mut [f64]) {
-        let u = external + self.model.source_inputs(self.time);
+        let u = self.inputs_now(external);
         self.model.space.outputs_into(&self.state, &u, y);
+    }
+
+    /// The outputs of `rows` now, written into `y` (one value a row, in the rows' order):
+    /// the same values as [`Simulator::outputs_into`] at those indices, at the cost of the
+    /// rows asked for.
+    pub fn selected_outputs_into(&self, external: &Input, rows: &OutputRows, y: &mut [f64]) {
+        let u = self.inputs_now(external);
+        rows.evaluate_into(&self.state, &u, y);
     }
 
     /// Discretisations held in the cache (for tests of the cache).
@@ -230,6 +313,63 @@ fn road_inputs(road: &Road, t: f64) -> Input {
     u
 }
 
+/// Some rows of the output equation `y = C x + D u`, each held contiguously, so that a run
+/// computes only the outputs it records. Row k gives the same value as
+/// `StateSpace::outputs_into` at `channels[k]`: `Σ_j C_ij x_j` and `Σ_j D_ij u_j` are summed in
+/// the same order, then added.
+#[derive(Debug, Clone)]
+pub struct OutputRows {
+    channels: Vec<usize>,
+    state_rows: Vec<[f64; STATE_COUNT]>,
+    input_rows: Vec<[f64; INPUT_COUNT]>,
+}
+
+impl OutputRows {
+    /// The rows of the outputs `channels` (indices of [`crate::state_space::output_table`]).
+    ///
+    /// # Panics
+    /// If a channel is not below [`OUTPUT_COUNT`].
+    pub fn new(space: &StateSpace, channels: &[usize]) -> Self {
+        for &c in channels {
+            assert!(c < OUTPUT_COUNT, "output index {c} is not below {OUTPUT_COUNT}");
+        }
+        OutputRows {
+            channels: channels.to_vec(),
+            state_rows: channels
+                .iter()
+                .map(|&c| std::array::from_fn(|j| space.c[(c, j)]))
+                .collect(),
+            input_rows: channels
+                .iter()
+                .map(|&c| std::array::from_fn(|j| space.d[(c, j)]))
+                .collect(),
+        }
+    }
+
+    /// The output indices, in the rows' order.
+    pub fn channels(&self) -> &[usize] {
+        &self.channels
+    }
+
+    pub fn len(&self) -> usize {
+        self.channels.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.channels.is_empty()
+    }
+
+    /// `y[k] = C[channels[k]] x + D[channels[k]] u`.
+    #[inline]
+    pub fn evaluate_into(&self, x: &State, u: &Input, y: &mut [f64]) {
+        for ((c, d), y) in self.state_rows.iter().zip(&self.input_rows).zip(y) {
+            let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
+            let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
+            *y = from_state + from_inputs;
+        }
+    }
+}
+
 /// Sampled output histories of a run from rest.
 #[derive(Debug, Clone)]
 pub struct TimeSeries {
@@ -244,6 +384,11 @@ pub struct TimeSeries {
 /// Runs the built-in sources alone from rest for `duration_s`, sampling `channels` at
 /// `sample_rate_hz` (one exact step per sample). `progress` is told the fraction done now and
 /// then and stops the run when it returns false.
+///
+/// Only the outputs in `channels` are computed ([`OutputRows`]), and the sources are
+/// evaluated once a sample (see [`Simulator`]): the cost is one step and `channels.len()`
+/// output rows a sample, linear in the duration and the rate; the memory is the histories,
+/// `8 × channels.len()` bytes a sample, allocated once.
 pub fn run(
     model: Arc<Model>,
     duration_s: f64,
@@ -253,13 +398,14 @@ pub fn run(
 ) -> Result<Option<TimeSeries>, StepError> {
     let samples = (duration_s * sample_rate_hz).round() as usize;
     let h = 1.0 / sample_rate_hz;
+    let rows = OutputRows::new(&model.space, channels);
     let mut sim = Simulator::new(model);
     let zero = Input::zeros();
     let mut values: Vec<Vec<f64>> = channels
         .iter()
         .map(|_| Vec::with_capacity(samples + 1))
         .collect();
-    let mut y = vec![0.0; OUTPUT_COUNT];
+    let mut y = vec![0.0; channels.len()];
     let report_every = (samples / 100).max(1);
     for k in 0..=samples {
         if k > 0 {
@@ -267,9 +413,9 @@ pub fn run(
             let h_k = k as f64 * h - sim.time();
             sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
         }
-        sim.outputs_into(&zero, &mut y);
-        for (history, &c) in values.iter_mut().zip(channels) {
-            history.push(y[c]);
+        sim.selected_outputs_into(&zero, &rows, &mut y);
+        for (history, &v) in values.iter_mut().zip(&y) {
+            history.push(v);
         }
         if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
             return Ok(None);
@@ -460,6 +606,66 @@ mod tests {
                     (amplitude / expected - 1.0).abs() < 1e-9,
                     "f = {f}, h = {h}: {amplitude} vs {expected}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn selected_outputs_are_the_full_outputs_bit_for_bit() {
+        let p = Parameters {
+            road_grade: 4.0,
+            engine_excitation: 1.0,
+            motor_excitation: 1.0,
+            block_1_height: 0.05,
+            ..Default::default()
+        };
+        let m = model(p);
+        let all: Vec<usize> = (0..OUTPUT_COUNT).collect();
+        let rows = OutputRows::new(&m.space, &all);
+        let picked = [0, 3, 17, OUTPUT_COUNT - 1, 0];
+        let some = OutputRows::new(&m.space, &picked);
+        let mut sim = Simulator::new(m.clone());
+        let u = some_input();
+        let (mut full, mut y, mut z) = (vec![0.0; OUTPUT_COUNT], vec![0.0; OUTPUT_COUNT], [0.0; 5]);
+        for k in 0..300 {
+            sim.step(1.0 / 2560.0, &u, &(u * 0.1)).unwrap();
+            if k % 7 == 0 {
+                // a rollback: the sources are evaluated afresh
+                sim.restore(*sim.state(), sim.time());
+            }
+            sim.outputs_into(&u, &mut full);
+            // against the state space's own product, with the sources as the model gives them
+            let inputs = u + m.source_inputs(sim.time());
+            let reference = m.space.outputs(sim.state(), &inputs);
+            assert_eq!(full, reference, "step {k}");
+            sim.selected_outputs_into(&u, &rows, &mut y);
+            assert_eq!(y, full);
+            sim.selected_outputs_into(&u, &some, &mut z);
+            assert_eq!(z.to_vec(), picked.iter().map(|&c| full[c]).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn run_records_what_steps_and_outputs_give() {
+        let p = Parameters {
+            road_grade: 4.0,
+            engine_excitation: 1.0,
+            motor_excitation: 1.0,
+            ..Default::default()
+        };
+        let m = model(p);
+        let channels = [0, 2, 20];
+        let fs = 512.0;
+        let series = run(m.clone(), 3.0, fs, &channels, |_| true).unwrap().unwrap();
+        let mut sim = Simulator::new(m);
+        let zero = Input::zeros();
+        for k in 0..series.values[0].len() {
+            if k > 0 {
+                sim.step(k as f64 * (1.0 / fs) - sim.time(), &zero, &zero).unwrap();
+            }
+            let y = sim.outputs(&zero);
+            for (c, history) in channels.iter().zip(&series.values) {
+                assert_eq!(history[k], y[*c], "sample {k}");
             }
         }
     }

@@ -185,12 +185,18 @@ def test_weighted_sine_rms():
 
 def test_weighted_signal_matches_numpy_fft():
     """wk_weighted is the frequency-domain product with Wk on a zero-padded FFT, as documented:
-    numpy's irfft(rfft(x, L) * Wk(f), L)[:n] with L the power of two >= 2n."""
+    numpy's irfft(rfft(x, L) * Wk(f), L)[:n] with L the smallest 2^a 3^b 5^c that is at least
+    2n and n + 20 s of samples (wk_padded_length)."""
     rng = np.random.default_rng(5)
     fs = 500.0
     x = rng.standard_normal(3001) + 0.5 * np.sin(2 * np.pi * 6.3 * np.arange(3001) / fs)
     weighted, comfort = rust_comfort(x, fs)
-    length = 1 << math.ceil(math.log2(2 * x.size))
+    least = x.size + max(x.size, math.ceil(20.0 * fs))
+    length = min(
+        n
+        for n in (2**a * 3**b * 5**c for a in range(40) for b in range(26) for c in range(18))
+        if n >= least
+    )
     h = wk(np.fft.rfftfreq(length, 1 / fs))
     reference = np.fft.irfft(np.fft.rfft(x, length) * h, length)[: x.size]
     assert_allclose(weighted, reference, rtol=1e-10, atol=1e-12 * np.max(np.abs(reference)))
