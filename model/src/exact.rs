@@ -42,16 +42,71 @@ impl HarmonicSources {
         }
     }
 
-    /// The generator states at time `t` since the start.
+    /// The generator states at time `t` since the start (by [`sin_cos`]).
     pub fn state_at(&self, t: f64) -> Harmonics {
-        let (se, ce) = (self.engine_omega * t).sin_cos();
-        let (sd, cd) = (self.motor_omega * t).sin_cos();
+        let (se, ce) = sin_cos(self.engine_omega * t);
+        let (sd, cd) = sin_cos(self.motor_omega * t);
         Harmonics::new(se, ce, sd, cd)
     }
 
     /// The source forces at time `t`, as an input vector.
     pub fn inputs_at(&self, t: f64) -> Input {
         self.to_inputs * self.state_at(t)
+    }
+}
+
+/// Arguments below this magnitude (rad) take the inline path of [`sin_cos`]: 2^20 π/2, up to
+/// which one Cody–Waite reduction by a 33-bit π/2 is exact in its first part (the motor tone
+/// at 120 Hz reaches it after 2200 s).
+pub const SIN_COS_INLINE_LIMIT: f64 = 1_647_099.0;
+
+/// `(sin x, cos x)` (x in rad) to within an ulp, a pure function of x: the reduction
+/// `x = n π/2 + y` of fdlibm's `__ieee754_rem_pio2` (medium case, 33 + 53 bits of π/2) and
+/// its minimax kernels `__kernel_sin`, `__kernel_cos` on |y| ≤ π/4, inline, both from one
+/// reduction: about a quarter of the cost of two libm calls. Beyond
+/// [`SIN_COS_INLINE_LIMIT`] (and for NaN, ±∞) it is `f64::sin_cos`.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() < SIN_COS_INLINE_LIMIT) {
+        return x.sin_cos();
+    }
+    const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 - PIO2_1
+    // Round to nearest by the 1.5 · 2^52 shift (no SSE4.1 round on baseline x86-64).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let n = (x * INV_PIO2 + SHIFT) - SHIFT;
+    let r = x - n * PIO2_1; // exact: n has at most 21 bits
+    let w = n * PIO2_1T;
+    let y0 = r - w;
+    let y1 = (r - y0) - w;
+    let z = y0 * y0;
+    // __kernel_sin(y0, y1, 1)
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let v = z * y0;
+    let rs = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let sin = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * S1);
+    // __kernel_cos(y0, y1)
+    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let rc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let cos = one_minus + (((1.0 - one_minus) - hz) + (z * rc - y0 * y1));
+    match (n as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
     }
 }
 
@@ -135,17 +190,23 @@ impl Discretisation {
     }
 
     /// [`Discretisation::step`] in one pass over the columns of `[Φ G Γ0 Γ1]`, skipping zero
-    /// values: the same sum to rounding (the terms are added in another order), at the cost
-    /// of the bare products.
+    /// inputs: the same sum to rounding (the terms are added in another order), at the cost
+    /// of the bare products. `u0` and `du` hold `INPUT_COUNT` values.
     #[inline]
-    pub fn step_fused(&self, x: &State, w0: &Harmonics, u0: &Input, du: &Input) -> State {
+    pub fn step_fused(&self, x: &State, w0: &Harmonics, u0: &[f64], du: &[f64]) -> State {
         let (n, k, m) = (STATE_COUNT, HARMONIC_COUNT, INPUT_COUNT);
+        debug_assert!(u0.len() == m && du.len() == m);
         let mut sum = [0.0; STATE_COUNT];
-        accumulate_columns(&mut sum, &self.columns[..n], x.as_slice());
+        // The state is rarely exactly 0: no test a column there.
+        for (column, &v) in self.columns[..n].iter().zip(x.iter()) {
+            for i in 0..STATE_COUNT {
+                sum[i] += column[i] * v;
+            }
+        }
         accumulate_columns(&mut sum, &self.columns[n..n + k], w0.as_slice());
-        accumulate_columns(&mut sum, &self.columns[n + k..n + k + m], u0.as_slice());
-        accumulate_columns(&mut sum, &self.columns[n + k + m..], du.as_slice());
-        State::from_column_slice(&sum)
+        accumulate_columns(&mut sum, &self.columns[n + k..n + k + m], u0);
+        accumulate_columns(&mut sum, &self.columns[n + k + m..], du);
+        State::from(sum)
     }
 
     /// One exact step with inputs held (zero-order hold) and no built-in sources.
@@ -218,5 +279,44 @@ impl DiscretisationCache {
 
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against libm: within an ulp of the larger of |sin|, |cos| (so 2.3e-16), over the
+    /// arguments the tones reach (ω t up to 2π 120 Hz × 2000 s), near multiples of π/2 and at
+    /// the edges.
+    #[test]
+    fn sin_cos_is_libm_to_an_ulp() {
+        let mut worst = 0.0f64;
+        let mut check = |x: f64| {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            let e = (s - s0).abs().max((c - c0).abs());
+            assert!(e <= 2.3e-16, "x = {x}: ({s}, {c}) vs ({s0}, {c0})");
+            worst = worst.max(e);
+        };
+        let mut z = 0x1234_5678_9abc_def0u64;
+        for _ in 0..200_000 {
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (z >> 11) as f64 / (1u64 << 53) as f64;
+            check(u * 1.6e6);
+            check(-u * 7.0);
+            check(u * 1e-3);
+        }
+        for k in 0..2000 {
+            let x = k as f64 * std::f64::consts::FRAC_PI_2;
+            for d in [-1e-9, 0.0, 1e-12, 3e-7] {
+                check(x + d);
+            }
+        }
+        for x in [0.0, -0.0, 1e-300, SIN_COS_INLINE_LIMIT * 0.999_999, SIN_COS_INLINE_LIMIT, 1e7] {
+            check(x);
+        }
+        assert!(sin_cos(f64::NAN).0.is_nan());
+        assert!(worst > 0.0);
     }
 }

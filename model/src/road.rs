@@ -455,23 +455,24 @@ impl Road {
     /// at time t (s) since the start time.
     pub fn wheel_inputs(&self, t: f64) -> ([f64; 6], [f64; 6]) {
         let mut q = [0.0; 6];
-        let mut q_dot = [0.0; 6];
-        for i in 0..6 {
-            let s = self.speed * t - self.axle_distance[i];
-            let (mut height, mut slope) = match &self.random {
-                // Odd wheels (index 0, 2, 4) are on the left track.
-                Some(random) if i % 2 == 0 => random.left.height_and_slope(s),
-                Some(random) => random.right.height_and_slope(s),
-                None => (0.0, 0.0),
-            };
-            for block in &self.blocks {
-                height += block.height(s);
-                slope += block.slope(s);
+        let mut slope = [0.0; 6];
+        let travelled = self.speed * t;
+        if let Some(random) = &self.random {
+            // Odd wheels (index 0, 2, 4) are on the left track.
+            for (i, track) in [&random.left, &random.right].into_iter().enumerate() {
+                for k in (i..6).step_by(2) {
+                    (q[k], slope[k]) = track.height_and_slope(travelled - self.axle_distance[k]);
+                }
             }
-            q[i] = height;
-            q_dot[i] = self.speed * slope;
         }
-        (q, q_dot)
+        for block in &self.blocks {
+            for k in 0..6 {
+                let s = travelled - self.axle_distance[k];
+                q[k] += block.height(s);
+                slope[k] += block.slope(s);
+            }
+        }
+        (q, slope.map(|v| self.speed * v))
     }
 }
 

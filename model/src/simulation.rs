@@ -8,7 +8,7 @@
 //! of road travel (and an eighth of a block edge), over which the road displacement and
 //! velocity vary linearly between their exact values (first-order hold, integrated exactly).
 
-use crate::exact::{DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
+use crate::exact::{sin_cos, DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
 use crate::parameters::{ParameterError, Parameters};
 use crate::road::Road;
 use crate::state_space::{
@@ -119,21 +119,35 @@ pub enum StepError {
 }
 
 /// The built-in sources at one time: the generator states of the tones that are on (the
-/// others 0: their input columns are 0) and the road inputs (0 elsewhere).
+/// others 0: their input columns are 0) and the road under each wheel.
 #[derive(Debug, Clone, Copy)]
 struct SourcesAt {
     /// time since the start, s (NaN: nothing held)
     time: f64,
     harmonics: Harmonics,
-    road: Input,
+    /// road displacement under each wheel, m
+    road: [f64; WHEEL_COUNT],
+    /// road vertical velocity under each wheel, m/s
+    road_velocity: [f64; WHEEL_COUNT],
 }
 
 impl SourcesAt {
     const NONE: SourcesAt = SourcesAt {
         time: f64::NAN,
         harmonics: Harmonics::new(0.0, 0.0, 0.0, 0.0),
-        road: Input::from_array_storage(nalgebra::ArrayStorage([[0.0; INPUT_COUNT]; 1])),
+        road: [0.0; WHEEL_COUNT],
+        road_velocity: [0.0; WHEEL_COUNT],
     };
+
+    /// The road as inputs (0 but at the road's places).
+    fn road_inputs(&self) -> Input {
+        let mut u = Input::zeros();
+        for i in 0..WHEEL_COUNT {
+            u[ROAD_DISPLACEMENT + i] = self.road[i];
+            u[ROAD_VELOCITY + i] = self.road_velocity[i];
+        }
+        u
+    }
 }
 
 /// A running simulation: the model, the state and the time since the start.
@@ -188,39 +202,30 @@ impl Simulator {
         self.time = time;
     }
 
-    /// The sources at time `t`: the same values as `Model::source_inputs` (the tones
-    /// `sin_cos(ω t)`, the road `Road::wheel_inputs(t)`).
-    fn sources_at(&self, t: f64) -> SourcesAt {
+    /// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs`
+    /// (the tones `exact::sin_cos(ω t)`, the road `Road::wheel_inputs(t)`).
+    #[inline]
+    fn sources_at(&self, t: f64, at: &mut SourcesAt) {
         let sources = &self.model.sources;
-        let mut harmonics = Harmonics::zeros();
+        at.time = t;
         if self.tones_on[0] {
-            let (s, c) = (sources.engine_omega * t).sin_cos();
-            harmonics[0] = s;
-            harmonics[1] = c;
+            (at.harmonics[0], at.harmonics[1]) = sin_cos(sources.engine_omega * t);
         }
         if self.tones_on[1] {
-            let (s, c) = (sources.motor_omega * t).sin_cos();
-            harmonics[2] = s;
-            harmonics[3] = c;
+            (at.harmonics[2], at.harmonics[3]) = sin_cos(sources.motor_omega * t);
         }
-        let road = match &self.model.road {
-            Some(road) => road_inputs(road, t),
-            None => Input::zeros(),
-        };
-        SourcesAt {
-            time: t,
-            harmonics,
-            road,
+        if let Some(road) = &self.model.road {
+            (at.road, at.road_velocity) = road.wheel_inputs(t);
         }
     }
 
     /// The sources now, from the last step's end when it is now.
     fn sources_now(&self) -> SourcesAt {
-        if self.sources.time == self.time {
-            self.sources
-        } else {
-            self.sources_at(self.time)
+        let mut at = self.sources;
+        if at.time != self.time {
+            self.sources_at(self.time, &mut at);
         }
+        at
     }
 
     /// Advances by `h` with external inputs `external + τ slope` over the step (τ from its
@@ -229,12 +234,7 @@ impl Simulator {
         if !(h > 0.0 && h <= MAX_STEP) {
             return Err(StepError::BadStep(h));
         }
-        // v - v is 0 for a finite v and NaN otherwise: one sum tells whether all are finite.
-        let check = external
-            .iter()
-            .chain(slope.iter())
-            .fold(0.0, |acc, v| acc + (v - v));
-        if check != 0.0 {
+        if !all_finite(external.as_slice()) || !all_finite(slope.as_slice()) {
             for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
                 if !value.is_finite() {
                     return Err(StepError::BadInput {
@@ -247,31 +247,51 @@ impl Simulator {
         let n = self.model.substeps(h);
         let dt = h / n as f64;
         let start = self.time;
-        let mut at = self.sources_now();
+        if self.sources.time != start {
+            let mut at = self.sources;
+            self.sources_at(start, &mut at);
+            self.sources = at;
+        }
+        let mut next = self.sources;
         let mut x = self.state;
         for k in 0..n {
             let ta = start + k as f64 * dt;
             let tb = start + (k + 1) as f64 * dt;
-            let next = self.sources_at(tb);
-            let u0 = external + slope * (ta - start) + at.road;
-            let du = slope + (next.road - at.road) / dt;
+            self.sources_at(tb, &mut next);
+            let at = &self.sources;
+            // u0 = external + slope τ + road(ta), du = slope + (road(tb) - road(ta)) / dt
+            let tau = ta - start;
+            let mut u0 = [0.0; INPUT_COUNT];
+            let mut du = [0.0; INPUT_COUNT];
+            for i in 0..INPUT_COUNT {
+                u0[i] = external[i] + slope[i] * tau;
+                du[i] = slope[i];
+            }
+            if self.model.road.is_some() {
+                for i in 0..WHEEL_COUNT {
+                    let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
+                    u0[d] += at.road[i];
+                    u0[v] += at.road_velocity[i];
+                    du[d] += (next.road[i] - at.road[i]) / dt;
+                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) / dt;
+                }
+            }
             let model = &self.model;
             let d = self
                 .cache
                 .get_ref(&model.space.a, &model.space.b, &model.sources, dt);
             x = d.step_fused(&x, &at.harmonics, &u0, &du);
-            at = next;
+            self.sources = next;
         }
         self.state = x;
         self.time = start + h;
-        self.sources = at;
         Ok(())
     }
 
     /// The inputs now: `external` plus the built-in sources.
     fn inputs_now(&self, external: &Input) -> Input {
         let at = self.sources_now();
-        external + (self.model.sources.to_inputs * at.harmonics + at.road)
+        external + (self.model.sources.to_inputs * at.harmonics + at.road_inputs())
     }
 
     /// All outputs now, with the external inputs `external` (the values held over the step
@@ -303,14 +323,16 @@ impl Simulator {
     }
 }
 
-fn road_inputs(road: &Road, t: f64) -> Input {
-    let (q, qd) = road.wheel_inputs(t);
-    let mut u = Input::zeros();
-    for i in 0..WHEEL_COUNT {
-        u[ROAD_DISPLACEMENT + i] = q[i];
-        u[ROAD_VELOCITY + i] = qd[i];
-    }
-    u
+/// Whether every value is finite, without a branch a value: a value is NaN or infinite when
+/// its exponent bits are all ones, and then adding one to the exponent carries into the sign
+/// bit.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let carries = values
+        .iter()
+        .fold(0u64, |acc, v| acc | ((v.to_bits() & EXPONENT) + (1 << 52)));
+    carries >> 63 == 0
 }
 
 /// Some rows of the output equation `y = C x + D u`, each held contiguously, so that a run
@@ -668,6 +690,19 @@ mod tests {
                 assert_eq!(history[k], y[*c], "sample {k}");
             }
         }
+    }
+
+    #[test]
+    fn all_finite_finds_every_non_finite_value() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
+            for at in 0..5 {
+                let mut v = [1.0, -0.0, f64::MAX, f64::MIN_POSITIVE / 4.0, -3e300];
+                assert!(all_finite(&v));
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
+        assert!(all_finite(&[]));
     }
 
     #[test]

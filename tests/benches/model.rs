@@ -1,103 +1,254 @@
-//! Model benchmark: exact steps per second against the bare matrix–vector products a step
-//! needs (the limit), and the road synthesis for 10 min at 2560 Hz.
+//! Model benchmark: every figure beside its anchor from the same run (the machines are shared
+//! and noisy: compare the ratios, not the seconds). Medians of repeated runs.
 //!
-//! Figures are medians of repeated runs in one process; compare the ratio, not the seconds
-//! (the machines are shared and noisy).
+//! - Stepping: `Simulator::step` with the road and the tones on, against a plain column-major
+//!   `Φx + Γ0u + Γ1Δu` loop of the same sizes (built by the same compiler and profile), and
+//!   against a replica of the step before 2026-12 (road evaluated three times a sample, four
+//!   separate products, all outputs).
+//! - Road: the FFT synthesis of the profile, and 10 min of wheel inputs at 2560 Hz.
+//! - Analysis of 60 s at 2560 Hz, 4 channels: the Wk weighting (`comfort_many`) against one
+//!   FFT of its padded size and against the replaced power-of-two weighting planned afresh per
+//!   channel; Welch against its segments' FFTs; `psd_peaks` against the replaced quadratic one
+//!   on a spectral-method-like PSD with a long zero run.
+//! - Whole model-side job (run of 4 channels, Welch, Wk comfort, peaks, statistics) per
+//!   analysed sample at 10, 60, 120, 600, 1600 s (2560 Hz) and at 512, 2560, 10240 Hz (60 s),
+//!   each beside its neighbour; the road synthesis is a fixed cost per road, printed apart.
+//! - Peak RSS of the 600 s job at 2560 Hz, in a child process of its own.
+//!
+//! `cargo bench -p agrivib-tests --bench model`
 
-use agrivib_model::road::RandomRoad;
-use agrivib_model::state_space::{Input, State, OUTPUT_COUNT};
-use agrivib_model::{Model, Parameters, Simulator};
+use agrivib_model::analysis::{
+    band_power, comfort, comfort_many, crest_factor, max_abs, psd_peaks, rms, welch_psd,
+    welch_psd_many, wk_padded_length, wk_weighting, Comfort, Psd, PsdPeak, WelchSettings,
+    PEAK_LOBE_HALF_WIDTH,
+};
+use agrivib_model::exact::Discretisation;
+use agrivib_model::road::{RandomRoad, Road};
+use agrivib_model::simulation::{run, OutputRows};
+use agrivib_model::state_space::{
+    Input, State, INPUT_COUNT, OUTPUT_COUNT, ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
+};
+use agrivib_model::{output_index, Model, Parameters, Simulator};
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
 const STEPS: usize = 200_000;
 const REPEATS: usize = 7;
+const H: f64 = 1.0 / 2560.0;
+const CHANNELS: [&str; 4] = ["a_cab", "a_susp_fl", "a_rear_frame", "a_motor_fl"];
+/// The child process that measures the 600 s job's peak RSS is told so by this variable.
+const RSS_CHILD: &str = "AGRIVIB_BENCH_RSS_JOB_S";
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
-fn time_it(mut f: impl FnMut()) -> f64 {
-    let runs = (0..REPEATS)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    median(runs)
+fn time_n(repeats: usize, mut f: impl FnMut()) -> f64 {
+    median(
+        (0..repeats)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .collect(),
+    )
 }
 
-fn main() {
-    let model = Arc::new(Model::new(&Parameters::default()).unwrap());
-    let h = 1.0 / 2560.0;
-    let u = Input::from_element(1e-3);
-    let slope = Input::zeros();
+fn time_it(f: impl FnMut()) -> f64 {
+    time_n(REPEATS, f)
+}
 
-    // The model's own step: Φx + G w + Γ0 u0 + Γ1 du (22 states, 19 inputs, 4 tone states).
+/// The preset's physics: grade-D road at 30 km/h, engine and motors on.
+fn preset() -> Parameters {
+    Parameters {
+        road_grade: 4.0,
+        engine_excitation: 1.0,
+        motor_excitation: 1.0,
+        ..Parameters::default()
+    }
+}
+
+fn channels() -> Vec<usize> {
+    CHANNELS.iter().map(|c| output_index(c).unwrap()).collect()
+}
+
+/// The plain loop: column-major `[[f64; N]]` matrices, `y = Φx + Γ0u + Γ1Δu`, no skipping.
+struct PlainLoop {
+    phi: Vec<[f64; STATE_COUNT]>,
+    gamma0: Vec<[f64; STATE_COUNT]>,
+    gamma1: Vec<[f64; STATE_COUNT]>,
+}
+
+impl PlainLoop {
+    fn new(d: &Discretisation) -> Self {
+        let cols = |m: &dyn Fn(usize, usize) -> f64, n: usize| -> Vec<[f64; STATE_COUNT]> {
+            (0..n).map(|j| std::array::from_fn(|i| m(i, j))).collect()
+        };
+        PlainLoop {
+            phi: cols(&|i, j| d.phi[(i, j)], STATE_COUNT),
+            gamma0: cols(&|i, j| d.gamma0[(i, j)], INPUT_COUNT),
+            gamma1: cols(&|i, j| d.gamma1[(i, j)], INPUT_COUNT),
+        }
+    }
+
+    #[inline(never)]
+    fn step(&self, x: &[f64; STATE_COUNT], u: &[f64], du: &[f64]) -> [f64; STATE_COUNT] {
+        let mut y = [0.0; STATE_COUNT];
+        for (m, v) in [(&self.phi, &x[..]), (&self.gamma0, u), (&self.gamma1, du)] {
+            for (col, &vj) in m.iter().zip(v) {
+                for i in 0..STATE_COUNT {
+                    y[i] += col[i] * vj;
+                }
+            }
+        }
+        y
+    }
+}
+
+fn road_inputs(road: &Road, t: f64) -> Input {
+    let (q, qd) = road.wheel_inputs(t);
+    let mut u = Input::zeros();
+    for i in 0..6 {
+        u[ROAD_DISPLACEMENT + i] = q[i];
+        u[ROAD_VELOCITY + i] = qd[i];
+    }
+    u
+}
+
+/// The step and the outputs as they were: the road at the step's start and end and again
+/// for the outputs, the tones by `sin_cos` at both, four nalgebra products, all 45 outputs.
+fn replica_step_and_outputs(
+    model: &Model,
+    d: &Discretisation,
+    x: &State,
+    t: f64,
+    external: &Input,
+    y: &mut [f64],
+) -> State {
+    let road = model.road.as_ref().unwrap();
+    let road_a = road_inputs(road, t);
+    let road_b = road_inputs(road, t + H);
+    let u0 = external + road_a;
+    let du = (road_b - road_a) / H;
+    let x = d.step(x, &model.sources.state_at(t), &u0, &du);
+    let u = external + model.source_inputs(t + H);
+    model.space.outputs_into(&x, &u, y);
+    x
+}
+
+fn bench_stepping() {
+    let model = Arc::new(Model::new(&preset()).unwrap());
+    let u = Input::from_element(1e-3);
+    let zero = Input::zeros();
+    let d = Discretisation::new(&model.space.a, &model.space.b, &model.sources, H);
+    let rows = OutputRows::new(&model.space, &channels());
+
+    // The anchor, with every input non-zero (the road moves both u and Δu).
+    let plain = PlainLoop::new(&d);
+    let du = Input::from_element(2e-3);
+    let mut xp = [0.0; STATE_COUNT];
+    let plain_s = time_it(|| {
+        for _ in 0..STEPS {
+            xp = plain.step(black_box(&xp), black_box(u.as_slice()), black_box(du.as_slice()));
+        }
+    });
+    // The anchor and 4 output rows, plain.
+    let c_rows: Vec<[f64; STATE_COUNT]> = channels()
+        .iter()
+        .map(|&c| std::array::from_fn(|j| model.space.c[(c, j)]))
+        .collect();
+    let d_rows: Vec<[f64; INPUT_COUNT]> = channels()
+        .iter()
+        .map(|&c| std::array::from_fn(|j| model.space.d[(c, j)]))
+        .collect();
+    let mut y4 = [0.0; 4];
+    let plain_out_s = time_it(|| {
+        for _ in 0..STEPS {
+            xp = plain.step(black_box(&xp), black_box(u.as_slice()), black_box(du.as_slice()));
+            for (k, (c, dr)) in c_rows.iter().zip(&d_rows).enumerate() {
+                let mut s = 0.0;
+                for j in 0..STATE_COUNT {
+                    s += c[j] * xp[j];
+                }
+                for j in 0..INPUT_COUNT {
+                    s += dr[j] * u[j];
+                }
+                y4[k] = s;
+            }
+            black_box(&y4);
+        }
+    });
+    black_box(xp);
+
+    // The model's step with the road and the tones on, held external inputs.
     let mut sim = Simulator::new(model.clone());
-    sim.step(h, &u, &slope).unwrap();
+    sim.step(H, &u, &zero).unwrap();
     let step_s = time_it(|| {
         for _ in 0..STEPS {
-            sim.step(h, black_box(&u), black_box(&slope)).unwrap();
+            sim.step(H, black_box(&u), black_box(&zero)).unwrap();
         }
     });
-
-    // The step and all 45 outputs, as an FMU or a scenario run uses it.
     let mut y = vec![0.0; OUTPUT_COUNT];
-    let step_out_s = time_it(|| {
+    let step_4_s = time_it(|| {
         for _ in 0..STEPS {
-            sim.step(h, black_box(&u), black_box(&slope)).unwrap();
-            sim.outputs_into(black_box(&u), &mut y);
+            sim.step(H, black_box(&u), black_box(&zero)).unwrap();
+            sim.selected_outputs_into(black_box(&u), &rows, &mut y4);
+            black_box(&y4);
         }
     });
-
-    // The limit: the same four matrix–vector products with nothing around them.
-    let d = agrivib_model::exact::Discretisation::new(
-        &model.space.a,
-        &model.space.b,
-        &model.sources,
-        h,
-    );
-    let w = model.sources.state_at(0.0);
-    let mut x = State::zeros();
-    let bare_s = time_it(|| {
+    let step_45_s = time_it(|| {
         for _ in 0..STEPS {
-            x = d.step(
-                black_box(&x),
-                black_box(&w),
-                black_box(&u),
-                black_box(&slope),
-            );
+            sim.step(H, black_box(&u), black_box(&zero)).unwrap();
+            sim.outputs_into(black_box(&u), &mut y);
+            black_box(&y);
+        }
+    });
+    // The step before 2026-12, with its 45 outputs.
+    let mut x = State::zeros();
+    let mut t = 0.0;
+    let replica_s = time_it(|| {
+        for _ in 0..STEPS {
+            x = replica_step_and_outputs(&model, &d, &x, t, black_box(&u), &mut y);
+            t += H;
         }
     });
     black_box(x);
 
-    let per_s = |t: f64| STEPS as f64 / t;
-    println!("model stepping ({STEPS} steps of 1/2560 s, median of {REPEATS}):");
+    let ns = |s: f64| s / STEPS as f64 * 1e9;
     println!(
-        "  bare products Φx+Gw+Γ0u+Γ1du : {:>12.0} steps/s",
-        per_s(bare_s)
+        "stepping ({STEPS} steps of 1/2560 s, {STATE_COUNT} states, {INPUT_COUNT} inputs, road and tones on, median of {REPEATS}):"
+    );
+    println!("  plain loop Φx+Γ0u+Γ1Δu (anchor)      : {:>7.1} ns", ns(plain_s));
+    println!(
+        "  Simulator::step                      : {:>7.1} ns  {:.2}x the plain loop",
+        ns(step_s),
+        step_s / plain_s
+    );
+    println!("  plain loop + 4 output rows (anchor)  : {:>7.1} ns", ns(plain_out_s));
+    println!(
+        "  Simulator::step + 4 selected outputs : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
+        ns(step_4_s),
+        step_4_s / plain_out_s
     );
     println!(
-        "  Simulator::step              : {:>12.0} steps/s  ({:.2}x the bare cost)",
-        per_s(step_s),
-        step_s / bare_s
+        "  Simulator::step + all {OUTPUT_COUNT} outputs     : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
+        ns(step_45_s),
+        step_45_s / plain_out_s
     );
     println!(
-        "  Simulator::step + 45 outputs : {:>12.0} steps/s  ({:.2}x the bare cost)",
-        per_s(step_out_s),
-        step_out_s / bare_s
+        "  replaced step + {OUTPUT_COUNT} outputs (replica) : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
+        ns(replica_s),
+        replica_s / plain_out_s
     );
+}
 
-    // Road synthesis: the grade-D profile of both tracks by FFT, then 10 min at 2560 Hz of
-    // the six wheels' displacement and velocity.
-    let p = Parameters {
-        road_grade: 4.0,
-        ..Parameters::default()
-    };
+fn bench_road() {
+    let p = preset();
     let synth_s = time_it(|| {
         black_box(RandomRoad::new(4.0, 1, p.road_n_min, p.road_n_max));
     });
@@ -112,13 +263,288 @@ fn main() {
         }
         black_box(acc);
     });
-    println!("road synthesis (grade D, both tracks, median of {REPEATS}):");
+    println!("road (grade D, both tracks, median of {REPEATS}):");
+    println!("  FFT profile of the 16.4 km period : {:>8.1} ms", synth_s * 1e3);
     println!(
-        "  FFT profile of the 16.4 km period : {:>8.1} ms",
-        synth_s * 1e3
+        "  10 min at 2560 Hz, six wheels     : {:>8.1} ms  ({:.1} ns a sample)",
+        sample_s * 1e3,
+        sample_s / samples as f64 * 1e9
+    );
+}
+
+/// The weighting as it was: next power of two ≥ 2n, planned afresh, full complex Wk.
+fn comfort_replaced(x: &[f64], fs: f64) -> f64 {
+    let len = (2 * x.len()).next_power_of_two();
+    let mut planner = FftPlanner::new();
+    let forward = planner.plan_fft_forward(len);
+    let inverse = planner.plan_fft_inverse(len);
+    let mut buffer: Vec<Complex64> = x
+        .iter()
+        .map(|&v| Complex64::new(v, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(len)
+        .collect();
+    forward.process(&mut buffer);
+    for (k, b) in buffer.iter_mut().enumerate() {
+        let bin = if k <= len / 2 { k as f64 } else { k as f64 - len as f64 };
+        *b *= wk_weighting(bin * fs / len as f64);
+    }
+    inverse.process(&mut buffer);
+    let weighted: Vec<f64> = buffer[..x.len()].iter().map(|b| b.re / len as f64).collect();
+    rms(&weighted)
+}
+
+/// `psd_peaks` as it was (quadratic on flat runs).
+fn psd_peaks_replaced(psd: &Psd, count: usize) -> Vec<PsdPeak> {
+    let d = &psd.density;
+    let last = d.len() - 1;
+    let df = psd.resolution_hz();
+    let mut peaks: Vec<PsdPeak> = (1..=last)
+        .filter(|&k| {
+            let mut end = k;
+            while end < last && d[end + 1] == d[k] {
+                end += 1;
+            }
+            d[k] > d[k - 1] && (end == last || d[end + 1] < d[k])
+        })
+        .map(|k| {
+            let mut lo = k;
+            while k - lo < PEAK_LOBE_HALF_WIDTH && lo > 1 && d[lo - 1] <= d[lo] {
+                lo -= 1;
+            }
+            let mut hi = k;
+            while hi - k < PEAK_LOBE_HALF_WIDTH && hi < last && d[hi + 1] <= d[hi] {
+                hi += 1;
+            }
+            PsdPeak {
+                frequency_hz: psd.frequency_hz[k],
+                density: d[k],
+                power: d[lo..=hi].iter().sum::<f64>() * df,
+            }
+        })
+        .collect();
+    peaks.sort_by(|a, b| b.density.total_cmp(&a.density));
+    peaks.truncate(count);
+    peaks
+}
+
+fn record(duration_s: f64, fs: f64) -> Vec<Vec<f64>> {
+    let model = Arc::new(Model::new(&preset()).unwrap());
+    run(model, duration_s, fs, &channels(), |_| true)
+        .unwrap()
+        .unwrap()
+        .values
+}
+
+fn one_fft_s(len: usize) -> f64 {
+    let fft = agrivib_model::analysis::fft::forward(len);
+    let mut buffer = vec![Complex64::new(1e-3, 0.0); len];
+    let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+    time_it(|| fft.process_with_scratch(&mut buffer, &mut scratch))
+}
+
+fn bench_analysis() {
+    let fs = 2560.0;
+    let records = record(60.0, fs);
+    let slices: Vec<&[f64]> = records.iter().map(|r| r.as_slice()).collect();
+    let n = slices[0].len();
+    let len = wk_padded_length(n, fs);
+    let fft_s = one_fft_s(len);
+    comfort_many(&slices, fs);
+    let many_s = time_it(|| {
+        black_box(comfort_many(&slices, fs));
+    });
+    let alone_s = time_it(|| {
+        for x in &slices {
+            black_box(comfort(x, fs));
+        }
+    });
+    let replaced_s = time_n(3, || {
+        for x in &slices {
+            black_box(comfort_replaced(x, fs));
+        }
+    });
+    let pow2 = (2 * n).next_power_of_two();
+    let pow2_fft_s = one_fft_s(pow2);
+
+    let settings = WelchSettings::for_signal(fs, n);
+    let segments = (n - settings.overlap) / (settings.segment_length - settings.overlap);
+    let segment_fft_s = one_fft_s(settings.segment_length);
+    let welch_many_s = time_it(|| {
+        black_box(welch_psd_many(&slices, settings).unwrap());
+    });
+    let welch_alone_s = time_it(|| {
+        for x in &slices {
+            black_box(welch_psd(x, settings).unwrap());
+        }
+    });
+
+    // A spectral-method PSD: the road band, then exact zeros up to Nyquist.
+    let bins = 1 << 16;
+    let psd = Psd {
+        frequency_hz: (0..bins).map(|k| k as f64 * 0.05).collect(),
+        density: (0..bins)
+            .map(|k| if k < 500 { 1.0 / (1.0 + (k as f64 - 40.0).powi(2)) } else { 0.0 })
+            .collect(),
+        settings: WelchSettings {
+            sample_rate_hz: 0.05 * 2.0 * (bins - 1) as f64,
+            segment_length: 2 * (bins - 1),
+            overlap: 0,
+        },
+    };
+    let peaks_s = time_it(|| {
+        black_box(psd_peaks(&psd, 5));
+    });
+    let peaks_replaced_s = time_n(1, || {
+        black_box(psd_peaks_replaced(&psd, 5));
+    });
+    assert_eq!(psd_peaks(&psd, 5), psd_peaks_replaced(&psd, 5));
+
+    println!("analysis of 60 s at 2560 Hz ({n} samples), 4 channels, median of {REPEATS}:");
+    println!(
+        "  one FFT of the Wk length {len} (anchor)        : {:>8.2} ms",
+        fft_s * 1e3
     );
     println!(
-        "  10 min at 2560 Hz, six wheels     : {:>8.1} ms",
-        sample_s * 1e3
+        "  comfort_many, 4 channels (2 FFT pairs)          : {:>8.2} ms  {:.2}x one FFT  ({:.2}x a channel)",
+        many_s * 1e3,
+        many_s / fft_s,
+        many_s / fft_s / 4.0
     );
+    println!(
+        "  comfort, each channel alone (shared plans)      : {:>8.2} ms  {:.2}x one FFT",
+        alone_s * 1e3,
+        alone_s / fft_s
+    );
+    println!(
+        "  replaced weighting: 2^{} padding, planned afresh : {:>8.2} ms  {:.2}x one FFT  (its own FFT of {pow2}: {:.2} ms)",
+        pow2.trailing_zeros(),
+        replaced_s * 1e3,
+        replaced_s / fft_s,
+        pow2_fft_s * 1e3
+    );
+    println!(
+        "  {segments} FFTs of a Welch segment (anchor)         : {:>8.2} ms",
+        segments as f64 * segment_fft_s * 1e3
+    );
+    println!(
+        "  welch_psd_many, 4 channels                      : {:>8.2} ms  {:.2}x the 4 channels' segment FFTs",
+        welch_many_s * 1e3,
+        welch_many_s / (4.0 * segments as f64 * segment_fft_s)
+    );
+    println!(
+        "  welch_psd, each channel alone                   : {:>8.2} ms  {:.2}x the 4 channels' segment FFTs",
+        welch_alone_s * 1e3,
+        welch_alone_s / (4.0 * segments as f64 * segment_fft_s)
+    );
+    println!(
+        "  psd_peaks, {bins} bins, a zero run of {}     : {:>8.3} ms  (replaced: {:.1} ms, {:.0}x)",
+        bins - 500,
+        peaks_s * 1e3,
+        peaks_replaced_s * 1e3,
+        peaks_replaced_s / peaks_s
+    );
+}
+
+/// What the scenario engine does with a time-domain job once the model is built: the run of
+/// 4 channels, then per channel the statistics, Welch, the peaks, the ride band and the Wk
+/// comfort measures, using the many-channel analysis.
+fn job(model: &Arc<Model>, duration_s: f64, fs: f64) -> Vec<Comfort> {
+    let series = run(model.clone(), duration_s, fs, &channels(), |_| true)
+        .unwrap()
+        .unwrap();
+    let slices: Vec<&[f64]> = series.values.iter().map(|r| r.as_slice()).collect();
+    let settings = WelchSettings::for_signal(fs, slices[0].len());
+    let psds = welch_psd_many(&slices, settings).unwrap();
+    for (x, psd) in slices.iter().zip(&psds) {
+        black_box((rms(x), max_abs(x), crest_factor(x)));
+        black_box(psd_peaks(psd, 5));
+        black_box(band_power(psd, 0.5, 80.0));
+    }
+    comfort_many(&slices, fs)
+}
+
+fn bench_linearity() {
+    let model = Arc::new(Model::new(&preset()).unwrap());
+    println!("model-side job per analysed sample (run of 4 channels + Welch + Wk comfort + peaks; road built once, apart):");
+    let mut previous: Option<f64> = None;
+    let mut line = |what: String, duration_s: f64, fs: f64, previous: &mut Option<f64>| {
+        let repeats = if duration_s * fs > 1e6 { 3 } else { 5 };
+        let s = time_n(repeats, || {
+            black_box(job(&model, duration_s, fs));
+        });
+        let per = s / (duration_s * fs) * 1e9;
+        let step = previous.map_or(String::new(), |p| format!("  {:.2}x the previous", per / p));
+        println!("  {what:<20}: {:>8.1} ms  {per:>6.1} ns a sample{step}", s * 1e3);
+        *previous = Some(per);
+    };
+    for duration_s in [10.0, 60.0, 120.0, 600.0, 1600.0] {
+        line(format!("{duration_s} s at 2560 Hz"), duration_s, 2560.0, &mut previous);
+    }
+    previous = None;
+    for fs in [512.0, 2560.0, 10240.0] {
+        line(format!("60 s at {fs} Hz"), 60.0, fs, &mut previous);
+    }
+}
+
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn bench_rss() {
+    let exe = std::env::current_exe().unwrap();
+    let out = std::process::Command::new(exe)
+        .env(RSS_CHILD, "600")
+        .output()
+        .expect("run the RSS child");
+    print!("{}", String::from_utf8_lossy(&out.stdout));
+}
+
+fn rss_child(duration_s: f64) {
+    let before = peak_rss_kib().unwrap_or(0);
+    let t = Instant::now();
+    let model = Arc::new(Model::new(&preset()).unwrap());
+    let build_s = t.elapsed().as_secs_f64();
+    let after_build = peak_rss_kib().unwrap_or(0);
+    let t = Instant::now();
+    black_box(job(&model, duration_s, 2560.0));
+    let job_s = t.elapsed().as_secs_f64();
+    let peak = peak_rss_kib().unwrap_or(0);
+    let history_mib = (duration_s * 2560.0 + 1.0) * 4.0 * 8.0 / 1048576.0;
+    println!("peak RSS of the {duration_s} s job at 2560 Hz, 4 channels (a process of its own):");
+    println!(
+        "  at start {:.1} MiB, model built (road grids) {:.1} MiB ({:.0} ms), after the job {:.1} MiB ({:.0} ms); the 4 histories alone are {history_mib:.1} MiB",
+        before as f64 / 1024.0,
+        after_build as f64 / 1024.0,
+        build_s * 1e3,
+        peak as f64 / 1024.0,
+        job_s * 1e3
+    );
+}
+
+fn main() {
+    if let Ok(d) = std::env::var(RSS_CHILD) {
+        rss_child(d.parse().unwrap());
+        return;
+    }
+    // `cargo bench` passes `--bench`; a name after it picks one section.
+    let only: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let want = |s: &str| only.as_deref().is_none_or(|o| o == s);
+    if want("stepping") {
+        bench_stepping();
+    }
+    if want("road") {
+        bench_road();
+    }
+    if want("analysis") {
+        bench_analysis();
+    }
+    if want("linearity") {
+        bench_linearity();
+    }
+    if want("rss") {
+        bench_rss();
+    }
 }
