@@ -63,6 +63,25 @@ fn time_it(f: impl FnMut()) -> f64 {
     time_n(REPEATS, f)
 }
 
+/// Anchor and subject timed in turn, `PAIRS` times: the median of each and the median of
+/// their per-pair ratios (steadier than the ratio of medians on a shared machine).
+fn time_pair(mut anchor: impl FnMut(), mut subject: impl FnMut()) -> (f64, f64, f64) {
+    const PAIRS: usize = 21;
+    let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..PAIRS {
+        let t = Instant::now();
+        anchor();
+        let ta = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        subject();
+        let tb = t.elapsed().as_secs_f64();
+        a.push(ta);
+        b.push(tb);
+        r.push(tb / ta);
+    }
+    (median(a), median(b), median(r))
+}
+
 /// The preset's physics: grade-D road at 30 km/h, engine and motors on.
 fn preset() -> Parameters {
     Parameters {
@@ -142,6 +161,7 @@ fn replica_step_and_outputs(
 }
 
 fn bench_stepping() {
+    const N: usize = STEPS / 10;
     let model = Arc::new(Model::new(&preset()).unwrap());
     let u = Input::from_element(1e-3);
     let zero = Input::zeros();
@@ -152,12 +172,6 @@ fn bench_stepping() {
     let plain = PlainLoop::new(&d);
     let du = Input::from_element(2e-3);
     let mut xp = [0.0; STATE_COUNT];
-    let plain_s = time_it(|| {
-        for _ in 0..STEPS {
-            xp = plain.step(black_box(&xp), black_box(u.as_slice()), black_box(du.as_slice()));
-        }
-    });
-    // The anchor and 4 output rows, plain.
     let c_rows: Vec<[f64; STATE_COUNT]> = channels()
         .iter()
         .map(|&c| std::array::from_fn(|j| model.space.c[(c, j)]))
@@ -167,83 +181,81 @@ fn bench_stepping() {
         .map(|&c| std::array::from_fn(|j| model.space.d[(c, j)]))
         .collect();
     let mut y4 = [0.0; 4];
-    let plain_out_s = time_it(|| {
-        for _ in 0..STEPS {
+    let mut plain_steps = |outputs: bool| {
+        for _ in 0..N {
             xp = plain.step(black_box(&xp), black_box(u.as_slice()), black_box(du.as_slice()));
-            for (k, (c, dr)) in c_rows.iter().zip(&d_rows).enumerate() {
-                let mut s = 0.0;
-                for j in 0..STATE_COUNT {
-                    s += c[j] * xp[j];
+            if outputs {
+                for (k, (c, dr)) in c_rows.iter().zip(&d_rows).enumerate() {
+                    let mut s = 0.0;
+                    for j in 0..STATE_COUNT {
+                        s += c[j] * xp[j];
+                    }
+                    for j in 0..INPUT_COUNT {
+                        s += dr[j] * u[j];
+                    }
+                    y4[k] = s;
                 }
-                for j in 0..INPUT_COUNT {
-                    s += dr[j] * u[j];
-                }
-                y4[k] = s;
+                black_box(&y4);
             }
-            black_box(&y4);
         }
-    });
-    black_box(xp);
+    };
 
     // The model's step with the road and the tones on, held external inputs.
     let mut sim = Simulator::new(model.clone());
     sim.step(H, &u, &zero).unwrap();
-    let step_s = time_it(|| {
-        for _ in 0..STEPS {
+    let mut sim_steps = |outputs: usize, y: &mut [f64]| {
+        for _ in 0..N {
             sim.step(H, black_box(&u), black_box(&zero)).unwrap();
-        }
-    });
-    let mut y = vec![0.0; OUTPUT_COUNT];
-    let step_4_s = time_it(|| {
-        for _ in 0..STEPS {
-            sim.step(H, black_box(&u), black_box(&zero)).unwrap();
-            sim.selected_outputs_into(black_box(&u), &rows, &mut y4);
-            black_box(&y4);
-        }
-    });
-    let step_45_s = time_it(|| {
-        for _ in 0..STEPS {
-            sim.step(H, black_box(&u), black_box(&zero)).unwrap();
-            sim.outputs_into(black_box(&u), &mut y);
+            match outputs {
+                0 => {}
+                4 => sim.selected_outputs_into(black_box(&u), &rows, y),
+                _ => sim.outputs_into(black_box(&u), y),
+            }
             black_box(&y);
         }
-    });
+    };
+    let mut y = vec![0.0; OUTPUT_COUNT];
+    let mut y_4 = vec![0.0; 4];
+    let (plain_s, step_s, step_r) = time_pair(|| plain_steps(false), || sim_steps(0, &mut y));
+    let (plain_out_s, step_4_s, step_4_r) =
+        time_pair(|| plain_steps(true), || sim_steps(4, &mut y_4));
+    let (_, step_45_s, step_45_r) = time_pair(|| plain_steps(true), || sim_steps(45, &mut y));
     // The step before 2026-12, with its 45 outputs.
     let mut x = State::zeros();
     let mut t = 0.0;
-    let replica_s = time_it(|| {
-        for _ in 0..STEPS {
-            x = replica_step_and_outputs(&model, &d, &x, t, black_box(&u), &mut y);
-            t += H;
-        }
-    });
-    black_box(x);
+    let mut y_old = vec![0.0; OUTPUT_COUNT];
+    let (_, replica_s, replica_r) = time_pair(
+        || plain_steps(true),
+        || {
+            for _ in 0..N {
+                x = replica_step_and_outputs(&model, &d, &x, t, black_box(&u), &mut y_old);
+                t += H;
+            }
+        },
+    );
+    black_box((x, xp));
 
-    let ns = |s: f64| s / STEPS as f64 * 1e9;
+    let ns = |s: f64| s / N as f64 * 1e9;
     println!(
-        "stepping ({STEPS} steps of 1/2560 s, {STATE_COUNT} states, {INPUT_COUNT} inputs, road and tones on, median of {REPEATS}):"
+        "stepping ({N} steps of 1/2560 s a timing, {STATE_COUNT} states, {INPUT_COUNT} inputs, road and tones on; each line timed in turn with its anchor, median of 21 pairs):"
     );
     println!("  plain loop Φx+Γ0u+Γ1Δu (anchor)      : {:>7.1} ns", ns(plain_s));
     println!(
-        "  Simulator::step                      : {:>7.1} ns  {:.2}x the plain loop",
-        ns(step_s),
-        step_s / plain_s
+        "  Simulator::step                      : {:>7.1} ns  {step_r:.2}x the plain loop",
+        ns(step_s)
     );
     println!("  plain loop + 4 output rows (anchor)  : {:>7.1} ns", ns(plain_out_s));
     println!(
-        "  Simulator::step + 4 selected outputs : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
-        ns(step_4_s),
-        step_4_s / plain_out_s
+        "  Simulator::step + 4 selected outputs : {:>7.1} ns  {step_4_r:.2}x the plain loop + 4 rows",
+        ns(step_4_s)
     );
     println!(
-        "  Simulator::step + all {OUTPUT_COUNT} outputs     : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
-        ns(step_45_s),
-        step_45_s / plain_out_s
+        "  Simulator::step + all {OUTPUT_COUNT} outputs     : {:>7.1} ns  {step_45_r:.2}x the plain loop + 4 rows",
+        ns(step_45_s)
     );
     println!(
-        "  replaced step + {OUTPUT_COUNT} outputs (replica) : {:>7.1} ns  {:.2}x the plain loop + 4 rows",
-        ns(replica_s),
-        replica_s / plain_out_s
+        "  replaced step + {OUTPUT_COUNT} outputs (replica) : {:>7.1} ns  {replica_r:.2}x the plain loop + 4 rows",
+        ns(replica_s)
     );
 }
 
@@ -468,7 +480,7 @@ fn bench_linearity() {
     let model = Arc::new(Model::new(&preset()).unwrap());
     println!("model-side job per analysed sample (run of 4 channels + Welch + Wk comfort + peaks; road built once, apart):");
     let mut previous: Option<f64> = None;
-    let mut line = |what: String, duration_s: f64, fs: f64, previous: &mut Option<f64>| {
+    let line = |what: String, duration_s: f64, fs: f64, previous: &mut Option<f64>| {
         let repeats = if duration_s * fs > 1e6 { 3 } else { 5 };
         let s = time_n(repeats, || {
             black_box(job(&model, duration_s, fs));

@@ -2,7 +2,10 @@
 
 use std::f64::consts::PI;
 
+use std::sync::Arc;
+
 use num_complex::Complex64;
+use rustfft::Fft;
 use super::check_sample_rate;
 use super::fft::{self, fast_fft_length};
 use super::stats::{mtvv, rms, vdv};
@@ -100,8 +103,11 @@ pub fn wk_weighted(x: &[f64], sample_rate_hz: f64) -> Vec<f64> {
     if let Err(e) = check_sample_rate(sample_rate_hz) {
         panic!("wk_weighted: {e}");
     }
+    if x.is_empty() {
+        return Vec::new();
+    }
     let mut out = vec![Vec::new()];
-    weigh_pair(x, None, sample_rate_hz, &mut out, &mut Vec::new());
+    Weigher::new(x.len(), sample_rate_hz).pair(x, None, &mut out);
     out.pop().unwrap_or_default()
 }
 
@@ -119,15 +125,16 @@ pub fn wk_weighted_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Vec<f64>
         panic!("wk_weighted_many: {e}");
     }
     let mut out: Vec<Vec<f64>> = vec![Vec::new(); records.len()];
-    let mut buffer = Vec::new();
+    let mut weighers = Vec::new();
     for (a, b) in pairs_of_equal_length(records) {
+        if records[a].is_empty() {
+            continue;
+        }
         let mut pair = vec![Vec::new(), Vec::new()];
-        weigh_pair(
+        Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz).pair(
             records[a],
             b.map(|b| records[b]),
-            sample_rate_hz,
             &mut pair,
-            &mut buffer,
         );
         if let Some(b) = b {
             out[b] = pair.pop().unwrap_or_default();
@@ -167,60 +174,84 @@ fn power_of_two_scale(x: &[f64]) -> f64 {
     2f64.powi(e)
 }
 
-/// Weighs `a` (and `b`, of the same length, packed as the imaginary part) into `out[0]`
-/// (and `out[1]`), reusing `buffer`.
-fn weigh_pair(
-    a: &[f64],
-    b: Option<&[f64]>,
-    sample_rate_hz: f64,
-    out: &mut [Vec<f64>],
-    buffer: &mut Vec<Complex64>,
-) {
-    let n = a.len();
-    if n == 0 {
-        out.iter_mut().for_each(Vec::clear);
-        return;
+/// The transform, weights and buffers of the weighting of records of one length, reused for
+/// every pair of that length in a call. One forward plan serves both ways: the inverse
+/// transform of `Y` is the conjugate of the forward transform of `conj(Y)`.
+struct Weigher {
+    /// record length, samples
+    n: usize,
+    len: usize,
+    fft: Arc<dyn Fft<f64>>,
+    weights: Arc<[Complex64]>,
+    buffer: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl Weigher {
+    fn new(n: usize, sample_rate_hz: f64) -> Self {
+        let len = wk_padded_length(n, sample_rate_hz);
+        let fft = fft::forward(len);
+        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        Weigher {
+            n,
+            len,
+            weights: fft::wk_half_spectrum(len, sample_rate_hz),
+            fft,
+            buffer: Vec::new(),
+            scratch,
+        }
     }
-    let len = wk_padded_length(n, sample_rate_hz);
-    // Powers of two: exact, so a record alone weighs the same as unscaled.
-    let (scale_a, scale_b) = (
-        power_of_two_scale(a),
-        b.map_or(1.0, power_of_two_scale),
-    );
-    let (inv_a, inv_b) = (1.0 / scale_a, 1.0 / scale_b);
-    buffer.clear();
-    buffer.reserve_exact(len);
-    match b {
-        Some(b) => buffer.extend(
-            a.iter()
-                .zip(b)
-                .map(|(&p, &q)| Complex64::new(p * inv_a, q * inv_b)),
-        ),
-        None => buffer.extend(a.iter().map(|&p| Complex64::new(p * inv_a, 0.0))),
+
+    /// The weigher for records of `n` samples among `weighers`, made when missing.
+    fn for_length(weighers: &mut Vec<Weigher>, n: usize, sample_rate_hz: f64) -> &mut Weigher {
+        let pos = match weighers.iter().position(|w| w.n == n) {
+            Some(pos) => pos,
+            None => {
+                weighers.push(Weigher::new(n, sample_rate_hz));
+                weighers.len() - 1
+            }
+        };
+        &mut weighers[pos]
     }
-    buffer.resize(len, Complex64::new(0.0, 0.0));
-    let forward = fft::forward(len);
-    let inverse = fft::inverse(len);
-    let mut scratch =
-        vec![Complex64::new(0.0, 0.0); forward.get_inplace_scratch_len().max(inverse.get_inplace_scratch_len())];
-    forward.process_with_scratch(buffer, &mut scratch);
-    let weights = fft::wk_half_spectrum(len, sample_rate_hz);
-    let (low, high) = buffer.split_at_mut(len / 2 + 1);
-    for (z, w) in low.iter_mut().zip(weights.iter()) {
-        *z *= w;
-    }
-    // Bin len - k (k = 1 .. ceil(len/2) - 1) carries the conjugate weight of bin k.
-    for (z, w) in high.iter_mut().rev().zip(weights[1..].iter()) {
-        *z *= w.conj();
-    }
-    inverse.process_with_scratch(buffer, &mut scratch);
-    drop(scratch);
-    let norm = len as f64;
-    out[0].clear();
-    out[0].extend(buffer[..n].iter().map(|z| z.re / norm * scale_a));
-    if b.is_some() {
-        out[1].clear();
-        out[1].extend(buffer[..n].iter().map(|z| z.im / norm * scale_b));
+
+    /// Weighs `a` (and `b`, of the same length, packed as the imaginary part) into `out[0]`
+    /// (and `out[1]`).
+    fn pair(&mut self, a: &[f64], b: Option<&[f64]>, out: &mut [Vec<f64>]) {
+        let (n, len) = (self.n, self.len);
+        debug_assert!(a.len() == n && b.is_none_or(|b| b.len() == n));
+        // Powers of two: exact, so a record alone weighs the same as unscaled.
+        let (scale_a, scale_b) = (power_of_two_scale(a), b.map_or(1.0, power_of_two_scale));
+        let (inv_a, inv_b) = (1.0 / scale_a, 1.0 / scale_b);
+        let buffer = &mut self.buffer;
+        buffer.clear();
+        buffer.reserve_exact(len);
+        match b {
+            Some(b) => buffer.extend(
+                a.iter()
+                    .zip(b)
+                    .map(|(&p, &q)| Complex64::new(p * inv_a, q * inv_b)),
+            ),
+            None => buffer.extend(a.iter().map(|&p| Complex64::new(p * inv_a, 0.0))),
+        }
+        buffer.resize(len, Complex64::new(0.0, 0.0));
+        self.fft.process_with_scratch(buffer, &mut self.scratch);
+        let (low, high) = buffer.split_at_mut(len / 2 + 1);
+        // The weighted spectrum, conjugated for the inverse by a forward transform.
+        for (z, w) in low.iter_mut().zip(self.weights.iter()) {
+            *z = (*z * w).conj();
+        }
+        // Bin len - k (k = 1 .. ceil(len/2) - 1) carries the conjugate weight of bin k.
+        for (z, w) in high.iter_mut().rev().zip(self.weights[1..].iter()) {
+            *z = (*z * w.conj()).conj();
+        }
+        self.fft.process_with_scratch(buffer, &mut self.scratch);
+        let norm = len as f64;
+        out[0].clear();
+        out[0].extend(buffer[..n].iter().map(|z| z.re / norm * scale_a));
+        if b.is_some() {
+            out[1].clear();
+            out[1].extend(buffer[..n].iter().map(|z| -z.im / norm * scale_b));
+        }
     }
 }
 
@@ -294,16 +325,17 @@ pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
         panic!("comfort_many: {e}");
     }
     let mut out: Vec<Option<Comfort>> = vec![None; records.len()];
-    let mut buffer = Vec::new();
+    let mut weighers = Vec::new();
     let mut pair = vec![Vec::new(), Vec::new()];
     for (a, b) in pairs_of_equal_length(records) {
-        weigh_pair(
-            records[a],
-            b.map(|b| records[b]),
-            sample_rate_hz,
-            &mut pair,
-            &mut buffer,
-        );
+        pair.iter_mut().for_each(Vec::clear);
+        if !records[a].is_empty() {
+            Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz).pair(
+                records[a],
+                b.map(|b| records[b]),
+                &mut pair,
+            );
+        }
         out[a] = Some(measures(&pair[0], sample_rate_hz));
         if let Some(b) = b {
             out[b] = Some(measures(&pair[1], sample_rate_hz));
