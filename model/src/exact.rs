@@ -66,14 +66,16 @@ pub const SIN_COS_INLINE_LIMIT: f64 = 1_647_099.0;
 /// reduction: about a quarter of the cost of two libm calls. Beyond
 /// [`SIN_COS_INLINE_LIMIT`] (and for NaN, ±∞) it is `f64::sin_cos`.
 #[inline]
+// The constants are fdlibm's, digit for digit as published (each reads back as one double).
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < SIN_COS_INLINE_LIMIT) {
+    if x.is_nan() || x.abs() >= SIN_COS_INLINE_LIMIT {
         return x.sin_cos();
     }
-    const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
     const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 - PIO2_1
-    // Round to nearest by the 1.5 · 2^52 shift (no SSE4.1 round on baseline x86-64).
+                                                           // Round to nearest by the 1.5 · 2^52 shift (no SSE4.1 round on baseline x86-64).
     const SHIFT: f64 = 6_755_399_441_055_744.0;
     let n = (x * INV_PIO2 + SHIFT) - SHIFT;
     let r = x - n * PIO2_1; // exact: n has at most 21 bits
@@ -301,7 +303,9 @@ mod tests {
         };
         let mut z = 0x1234_5678_9abc_def0u64;
         for _ in 0..200_000 {
-            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            z = z
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let u = (z >> 11) as f64 / (1u64 << 53) as f64;
             check(u * 1.6e6);
             check(-u * 7.0);
@@ -313,7 +317,14 @@ mod tests {
                 check(x + d);
             }
         }
-        for x in [0.0, -0.0, 1e-300, SIN_COS_INLINE_LIMIT * 0.999_999, SIN_COS_INLINE_LIMIT, 1e7] {
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            SIN_COS_INLINE_LIMIT * 0.999_999,
+            SIN_COS_INLINE_LIMIT,
+            1e7,
+        ] {
             check(x);
         }
         assert!(sin_cos(f64::NAN).0.is_nan());

@@ -172,7 +172,12 @@ impl Simulator {
     /// At rest in static equilibrium at time 0.
     pub fn new(model: Arc<Model>) -> Self {
         let s = &model.sources.to_inputs;
-        let on = |j: usize| s.column(j).iter().chain(s.column(j + 1).iter()).any(|v| *v != 0.0);
+        let on = |j: usize| {
+            s.column(j)
+                .iter()
+                .chain(s.column(j + 1).iter())
+                .any(|v| *v != 0.0)
+        };
         Simulator {
             tones_on: [on(0), on(2)],
             model,
@@ -353,7 +358,10 @@ impl OutputRows {
     /// If a channel is not below [`OUTPUT_COUNT`].
     pub fn new(space: &StateSpace, channels: &[usize]) -> Self {
         for &c in channels {
-            assert!(c < OUTPUT_COUNT, "output index {c} is not below {OUTPUT_COUNT}");
+            assert!(
+                c < OUTPUT_COUNT,
+                "output index {c} is not below {OUTPUT_COUNT}"
+            );
         }
         OutputRows {
             channels: channels.to_vec(),
@@ -663,7 +671,10 @@ mod tests {
             sim.selected_outputs_into(&u, &rows, &mut y);
             assert_eq!(y, full);
             sim.selected_outputs_into(&u, &some, &mut z);
-            assert_eq!(z.to_vec(), picked.iter().map(|&c| full[c]).collect::<Vec<_>>());
+            assert_eq!(
+                z.to_vec(),
+                picked.iter().map(|&c| full[c]).collect::<Vec<_>>()
+            );
         }
     }
 
@@ -678,12 +689,15 @@ mod tests {
         let m = model(p);
         let channels = [0, 2, 20];
         let fs = 512.0;
-        let series = run(m.clone(), 3.0, fs, &channels, |_| true).unwrap().unwrap();
+        let series = run(m.clone(), 3.0, fs, &channels, |_| true)
+            .unwrap()
+            .unwrap();
         let mut sim = Simulator::new(m);
         let zero = Input::zeros();
         for k in 0..series.values[0].len() {
             if k > 0 {
-                sim.step(k as f64 * (1.0 / fs) - sim.time(), &zero, &zero).unwrap();
+                sim.step(k as f64 * (1.0 / fs) - sim.time(), &zero, &zero)
+                    .unwrap();
             }
             let y = sim.outputs(&zero);
             for (c, history) in channels.iter().zip(&series.values) {

@@ -94,7 +94,11 @@ fn responses(p: Parameters, duration_s: f64, settle_s: f64) -> Vec<Vec<f64>> {
         .unwrap()
         .unwrap();
     let skip = (settle_s * SAMPLE_RATE_HZ).round() as usize;
-    series.values.into_iter().map(|v| v[skip..].to_vec()).collect()
+    series
+        .values
+        .into_iter()
+        .map(|v| v[skip..].to_vec())
+        .collect()
 }
 
 fn random_road(duration_s: f64) -> Vec<Vec<f64>> {
@@ -140,7 +144,10 @@ fn assert_comfort_unchanged(records: &[Vec<f64>], what: &str) {
         let alone = comfort(x, SAMPLE_RATE_HZ);
         for (name, measures) in [("comfort", &alone), ("comfort_many", &many[c])] {
             let got = [measures.weighted_rms, measures.vdv, measures.mtvv];
-            for (m, (g, e)) in ["weighted RMS", "VDV", "MTVV"].iter().zip(got.iter().zip(expected)) {
+            for (m, (g, e)) in ["weighted RMS", "VDV", "MTVV"]
+                .iter()
+                .zip(got.iter().zip(expected))
+            {
                 assert!(
                     relative(*g, e) <= 1e-12,
                     "{what} {} {name} {m}: {g} vs {e} ({:e})",
@@ -151,12 +158,18 @@ fn assert_comfort_unchanged(records: &[Vec<f64>], what: &str) {
         }
         // The weighted records themselves agree to far below their amplitude.
         let peak = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (name, y) in [("alone", wk_weighted(x, SAMPLE_RATE_HZ)), ("many", weighted_many[c].clone())] {
+        for (name, y) in [
+            ("alone", wk_weighted(x, SAMPLE_RATE_HZ)),
+            ("many", weighted_many[c].clone()),
+        ] {
             let worst = y
                 .iter()
                 .zip(&reference)
                 .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-            assert!(worst <= 1e-10 * peak, "{what} {name}: {worst:e} of {peak:e}");
+            assert!(
+                worst <= 1e-10 * peak,
+                "{what} {name}: {worst:e} of {peak:e}"
+            );
         }
     }
 }
@@ -180,13 +193,16 @@ fn the_padding_is_a_fast_length_leaving_room_for_the_response() {
         let len = wk_padded_length(n, SAMPLE_RATE_HZ);
         let mut m = len;
         for p in [2, 3, 5] {
-            while m % p == 0 {
+            while m.is_multiple_of(p) {
                 m /= p;
             }
         }
         assert_eq!(m, 1, "{n} -> {len}");
         let least = n + n.max(20 * 2560);
-        assert!(len >= least && len as f64 <= 1.2 * least as f64, "{n} -> {len}");
+        assert!(
+            len >= least && len as f64 <= 1.2 * least as f64,
+            "{n} -> {len}"
+        );
     }
     assert_eq!(wk_padded_length(0, SAMPLE_RATE_HZ), 0);
     assert_eq!(wk_padded_length(153_600, SAMPLE_RATE_HZ), 307_200);
@@ -269,7 +285,11 @@ fn peaks_equal_the_reference_on_random_and_adversarial_spectra() {
     }
     // Continuous random densities and a smooth spectrum with zero runs, as the spectral
     // method gives above the road band.
-    cases.push((0..5000).map(|_| noise.next() as f64 / u64::MAX as f64).collect());
+    cases.push(
+        (0..5000)
+            .map(|_| noise.next() as f64 / u64::MAX as f64)
+            .collect(),
+    );
     cases.push(
         (0..6000)
             .map(|k| {

@@ -183,7 +183,11 @@ fn bench_stepping() {
     let mut y4 = [0.0; 4];
     let mut plain_steps = |outputs: bool| {
         for _ in 0..N {
-            xp = plain.step(black_box(&xp), black_box(u.as_slice()), black_box(du.as_slice()));
+            xp = plain.step(
+                black_box(&xp),
+                black_box(u.as_slice()),
+                black_box(du.as_slice()),
+            );
             if outputs {
                 for (k, (c, dr)) in c_rows.iter().zip(&d_rows).enumerate() {
                     let mut s = 0.0;
@@ -239,12 +243,18 @@ fn bench_stepping() {
     println!(
         "stepping ({N} steps of 1/2560 s a timing, {STATE_COUNT} states, {INPUT_COUNT} inputs, road and tones on; each line timed in turn with its anchor, median of 21 pairs):"
     );
-    println!("  plain loop Φx+Γ0u+Γ1Δu (anchor)      : {:>7.1} ns", ns(plain_s));
+    println!(
+        "  plain loop Φx+Γ0u+Γ1Δu (anchor)      : {:>7.1} ns",
+        ns(plain_s)
+    );
     println!(
         "  Simulator::step                      : {:>7.1} ns  {step_r:.2}x the plain loop",
         ns(step_s)
     );
-    println!("  plain loop + 4 output rows (anchor)  : {:>7.1} ns", ns(plain_out_s));
+    println!(
+        "  plain loop + 4 output rows (anchor)  : {:>7.1} ns",
+        ns(plain_out_s)
+    );
     println!(
         "  Simulator::step + 4 selected outputs : {:>7.1} ns  {step_4_r:.2}x the plain loop + 4 rows",
         ns(step_4_s)
@@ -276,7 +286,10 @@ fn bench_road() {
         black_box(acc);
     });
     println!("road (grade D, both tracks, median of {REPEATS}):");
-    println!("  FFT profile of the 16.4 km period : {:>8.1} ms", synth_s * 1e3);
+    println!(
+        "  FFT profile of the 16.4 km period : {:>8.1} ms",
+        synth_s * 1e3
+    );
     println!(
         "  10 min at 2560 Hz, six wheels     : {:>8.1} ms  ({:.1} ns a sample)",
         sample_s * 1e3,
@@ -298,11 +311,18 @@ fn comfort_replaced(x: &[f64], fs: f64) -> f64 {
         .collect();
     forward.process(&mut buffer);
     for (k, b) in buffer.iter_mut().enumerate() {
-        let bin = if k <= len / 2 { k as f64 } else { k as f64 - len as f64 };
+        let bin = if k <= len / 2 {
+            k as f64
+        } else {
+            k as f64 - len as f64
+        };
         *b *= wk_weighting(bin * fs / len as f64);
     }
     inverse.process(&mut buffer);
-    let weighted: Vec<f64> = buffer[..x.len()].iter().map(|b| b.re / len as f64).collect();
+    let weighted: Vec<f64> = buffer[..x.len()]
+        .iter()
+        .map(|b| b.re / len as f64)
+        .collect();
     rms(&weighted)
 }
 
@@ -396,7 +416,13 @@ fn bench_analysis() {
     let psd = Psd {
         frequency_hz: (0..bins).map(|k| k as f64 * 0.05).collect(),
         density: (0..bins)
-            .map(|k| if k < 500 { 1.0 / (1.0 + (k as f64 - 40.0).powi(2)) } else { 0.0 })
+            .map(|k| {
+                if k < 500 {
+                    1.0 / (1.0 + (k as f64 - 40.0).powi(2))
+                } else {
+                    0.0
+                }
+            })
             .collect(),
         settings: WelchSettings {
             sample_rate_hz: 0.05 * 2.0 * (bins - 1) as f64,
@@ -487,11 +513,19 @@ fn bench_linearity() {
         });
         let per = s / (duration_s * fs) * 1e9;
         let step = previous.map_or(String::new(), |p| format!("  {:.2}x the previous", per / p));
-        println!("  {what:<20}: {:>8.1} ms  {per:>6.1} ns a sample{step}", s * 1e3);
+        println!(
+            "  {what:<20}: {:>8.1} ms  {per:>6.1} ns a sample{step}",
+            s * 1e3
+        );
         *previous = Some(per);
     };
     for duration_s in [10.0, 60.0, 120.0, 600.0, 1600.0] {
-        line(format!("{duration_s} s at 2560 Hz"), duration_s, 2560.0, &mut previous);
+        line(
+            format!("{duration_s} s at 2560 Hz"),
+            duration_s,
+            2560.0,
+            &mut previous,
+        );
     }
     previous = None;
     for fs in [512.0, 2560.0, 10240.0] {

@@ -109,8 +109,11 @@ pub fn inverse(len: usize) -> Arc<dyn Fft<f64>> {
     plan(len, FftDirection::Inverse)
 }
 
-fn weights() -> &'static Mutex<Lru<(usize, u64), Arc<[Complex64]>>> {
-    static WEIGHTS: OnceLock<Mutex<Lru<(usize, u64), Arc<[Complex64]>>>> = OnceLock::new();
+/// Wk weight tables by transform length and sample rate (its bits).
+type WeightCache = Mutex<Lru<(usize, u64), Arc<[Complex64]>>>;
+
+fn weights() -> &'static WeightCache {
+    static WEIGHTS: OnceLock<WeightCache> = OnceLock::new();
     WEIGHTS.get_or_init(|| Mutex::new(Lru::new(WEIGHT_CACHE_BINS)))
 }
 
@@ -132,7 +135,7 @@ pub fn wk_half_spectrum(len: usize, sample_rate_hz: f64) -> Arc<[Complex64]> {
     let mut w: Vec<Complex64> = (0..bins)
         .map(|k| super::wk_weighting(k as f64 * sample_rate_hz / len as f64))
         .collect();
-    if len % 2 == 0 {
+    if len.is_multiple_of(2) {
         w[len / 2].im = 0.0;
     }
     let w: Arc<[Complex64]> = w.into();
@@ -149,7 +152,7 @@ mod tests {
 
     fn is_smooth(mut n: usize) -> bool {
         for p in [2, 3, 5] {
-            while n % p == 0 {
+            while n.is_multiple_of(p) {
                 n /= p;
             }
         }
@@ -170,7 +173,10 @@ mod tests {
         assert_eq!(fast_fft_length(2 * 153_601), 311_040);
         for m in [101, 1000, 12_345, 999_999, 5_000_001] {
             let n = fast_fft_length(m);
-            assert!(n >= m && is_smooth(n) && (n as f64) < 1.2 * m as f64, "{m} -> {n}");
+            assert!(
+                n >= m && is_smooth(n) && (n as f64) < 1.2 * m as f64,
+                "{m} -> {n}"
+            );
         }
     }
 

@@ -20,7 +20,6 @@ pub use stats::*;
 pub use weighting::*;
 pub use welch::*;
 
-
 /// An analysis input that cannot be used; the message names the field and the value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AnalysisError {

@@ -4,11 +4,11 @@ use std::f64::consts::PI;
 
 use std::sync::Arc;
 
-use num_complex::Complex64;
-use rustfft::Fft;
 use super::check_sample_rate;
 use super::fft::{self, fast_fft_length};
 use super::stats::{mtvv, rms, vdv};
+use num_complex::Complex64;
+use rustfft::Fft;
 
 // ISO 2631-1:1997 Table 3 / ISO 8041-1:2017 Table 3 parameters of Wk, Hz and dimensionless.
 /// High-pass corner of the band limiting, Hz.

@@ -173,7 +173,10 @@ pub fn welch_psd(x: &[f64], settings: WelchSettings) -> Result<Psd, AnalysisErro
 /// rounding (~1e-15 of the largest density of that record). The records may differ in length.
 ///
 /// Refused as `welch_psd` refuses, for the first record that fails.
-pub fn welch_psd_many(records: &[&[f64]], settings: WelchSettings) -> Result<Vec<Psd>, AnalysisError> {
+pub fn welch_psd_many(
+    records: &[&[f64]],
+    settings: WelchSettings,
+) -> Result<Vec<Psd>, AnalysisError> {
     settings.check()?;
     let n = settings.segment_length;
     for x in records {
@@ -197,7 +200,10 @@ pub fn welch_psd_many(records: &[&[f64]], settings: WelchSettings) -> Result<Vec
     let mut buffer = vec![Complex64::new(0.0, 0.0); n];
     let mut out = Vec::with_capacity(records.len());
     for pair in records.chunks(2) {
-        let segments: Vec<usize> = pair.iter().map(|x| (x.len() - settings.overlap) / step).collect();
+        let segments: Vec<usize> = pair
+            .iter()
+            .map(|x| (x.len() - settings.overlap) / step)
+            .collect();
         // Powers of two: exact, so the scale changes no rounding of a record alone.
         let scales: Vec<f64> = pair.iter().map(|x| power_of_two_scale(x)).collect();
         let mut sums = vec![vec![0.0; bins]; pair.len()];
