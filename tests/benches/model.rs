@@ -503,33 +503,40 @@ fn job(model: &Arc<Model>, duration_s: f64, fs: f64) -> Vec<Comfort> {
 }
 
 fn bench_linearity() {
+    const ROUNDS: usize = 3;
     let model = Arc::new(Model::new(&preset()).unwrap());
-    println!("model-side job per analysed sample (run of 4 channels + Welch + Wk comfort + peaks; road built once, apart):");
-    let mut previous: Option<f64> = None;
-    let line = |what: String, duration_s: f64, fs: f64, previous: &mut Option<f64>| {
-        let repeats = if duration_s * fs > 1e6 { 3 } else { 5 };
-        let s = time_n(repeats, || {
+    let durations = [10.0, 60.0, 120.0, 600.0, 1600.0];
+    let rates = [512.0, 2560.0, 10240.0];
+    let configs: Vec<(f64, f64)> = durations
+        .iter()
+        .map(|&d| (d, 2560.0))
+        .chain(rates.iter().map(|&fs| (60.0, fs)))
+        .collect();
+    // Every configuration once a round, the rounds one after another, so that a change in
+    // the machine's load falls on all of them alike; the median of the rounds.
+    let mut times = vec![Vec::new(); configs.len()];
+    for _ in 0..ROUNDS {
+        for (c, &(duration_s, fs)) in configs.iter().enumerate() {
+            let t = Instant::now();
             black_box(job(&model, duration_s, fs));
-        });
+            times[c].push(t.elapsed().as_secs_f64());
+        }
+    }
+    println!("model-side job per analysed sample (run of 4 channels + Welch + Wk comfort + peaks; road built once, apart; median of {ROUNDS} rounds):");
+    let mut previous: Option<f64> = None;
+    for (c, &(duration_s, fs)) in configs.iter().enumerate() {
+        if c == durations.len() {
+            previous = None;
+        }
+        let s = median(times[c].clone());
         let per = s / (duration_s * fs) * 1e9;
         let step = previous.map_or(String::new(), |p| format!("  {:.2}x the previous", per / p));
+        let what = format!("{duration_s} s at {fs} Hz");
         println!(
             "  {what:<20}: {:>8.1} ms  {per:>6.1} ns a sample{step}",
             s * 1e3
         );
-        *previous = Some(per);
-    };
-    for duration_s in [10.0, 60.0, 120.0, 600.0, 1600.0] {
-        line(
-            format!("{duration_s} s at 2560 Hz"),
-            duration_s,
-            2560.0,
-            &mut previous,
-        );
-    }
-    previous = None;
-    for fs in [512.0, 2560.0, 10240.0] {
-        line(format!("60 s at {fs} Hz"), 60.0, fs, &mut previous);
+        previous = Some(per);
     }
 }
 

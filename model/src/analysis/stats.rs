@@ -39,21 +39,28 @@ pub const MTVV_INTEGRATION_S: f64 = 1.0;
 /// samples (at least 1) divided by `m`, with the signal taken as zero before its start, so
 /// the first second counts as a second that begins at rest.
 pub fn mtvv(a: &[f64], sample_rate_hz: f64) -> f64 {
+    mtvv_of(a.iter().copied(), sample_rate_hz)
+}
+
+/// `mtvv` of the samples an iterator yields, the same arithmetic: prefix sums of `a²`, each
+/// window a difference of two of them (O(n) whatever m is), the last m + 1 prefix sums held
+/// in a ring.
+pub(super) fn mtvv_of(a: impl Iterator<Item = f64>, sample_rate_hz: f64) -> f64 {
     let m = ((sample_rate_hz * MTVV_INTEGRATION_S).round() as usize).max(1);
-    // Prefix sums of a²: each window is a difference, O(n) whatever m is.
-    let mut prefix = Vec::with_capacity(a.len() + 1);
-    prefix.push(0.0);
-    let mut total = 0.0;
-    for v in a {
+    let mut ring = vec![0.0; m + 1];
+    let (mut total, mut largest) = (0.0, 0.0f64);
+    for (index, v) in a.enumerate() {
+        let end = index + 1;
         total += v * v;
-        prefix.push(total);
+        ring[end % (m + 1)] = total;
+        // prefix[end - m], or prefix[0] = 0 in the first second
+        let start = if end >= m {
+            ring[(end - m) % (m + 1)]
+        } else {
+            0.0
+        };
+        // Rounding in the differences may leave a tiny negative value on a quiet stretch.
+        largest = largest.max(((total - start) / m as f64).max(0.0));
     }
-    (1..prefix.len())
-        .map(|end| {
-            let start = end.saturating_sub(m);
-            // Rounding in the differences may leave a tiny negative value on a quiet stretch.
-            ((prefix[end] - prefix[start]) / m as f64).max(0.0)
-        })
-        .fold(0.0, f64::max)
-        .sqrt()
+    largest.sqrt()
 }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use super::check_sample_rate;
 use super::fft::{self, fast_fft_length};
-use super::stats::{mtvv, rms, vdv};
+use super::stats::mtvv_of;
 use num_complex::Complex64;
 use rustfft::Fft;
 
@@ -214,9 +214,10 @@ impl Weigher {
         &mut weighers[pos]
     }
 
-    /// Weighs `a` (and `b`, of the same length, packed as the imaginary part) into `out[0]`
-    /// (and `out[1]`).
-    fn pair(&mut self, a: &[f64], b: Option<&[f64]>, out: &mut [Vec<f64>]) {
+    /// Transforms `a` (and `b`, of the same length, packed as the imaginary part), weighs
+    /// and transforms back in the buffer; returns the two records' scales. Their weighted
+    /// samples are then `buffer[i].re / len * scale_a` and `-buffer[i].im / len * scale_b`.
+    fn transform(&mut self, a: &[f64], b: Option<&[f64]>) -> (f64, f64) {
         let (n, len) = (self.n, self.len);
         debug_assert!(a.len() == n && b.is_none_or(|b| b.len() == n));
         // Powers of two: exact, so a record alone weighs the same as unscaled.
@@ -245,13 +246,44 @@ impl Weigher {
             *z = (*z * w.conj()).conj();
         }
         self.fft.process_with_scratch(buffer, &mut self.scratch);
-        let norm = len as f64;
+        (scale_a, scale_b)
+    }
+
+    /// The weighted samples of the first (`second` false) or second record of the pair last
+    /// transformed.
+    fn weighted(&self, second: bool, scale: f64) -> impl Iterator<Item = f64> + '_ {
+        let norm = self.len as f64;
+        self.buffer[..self.n].iter().map(move |z| {
+            if second {
+                -z.im / norm * scale
+            } else {
+                z.re / norm * scale
+            }
+        })
+    }
+
+    /// Weighs `a` (and `b`) into `out[0]` (and `out[1]`).
+    fn pair(&mut self, a: &[f64], b: Option<&[f64]>, out: &mut [Vec<f64>]) {
+        let (scale_a, scale_b) = self.transform(a, b);
         out[0].clear();
-        out[0].extend(buffer[..n].iter().map(|z| z.re / norm * scale_a));
+        out[0].extend(self.weighted(false, scale_a));
         if b.is_some() {
             out[1].clear();
-            out[1].extend(buffer[..n].iter().map(|z| -z.im / norm * scale_b));
+            out[1].extend(self.weighted(true, scale_b));
         }
+    }
+
+    /// The comfort measures of `a` (and `b`), from the buffer: no weighted record is kept.
+    fn pair_measures(
+        &mut self,
+        a: &[f64],
+        b: Option<&[f64]>,
+        sample_rate_hz: f64,
+    ) -> (Comfort, Option<Comfort>) {
+        let (scale_a, scale_b) = self.transform(a, b);
+        let of =
+            |second: bool, scale: f64| measures_of(|| self.weighted(second, scale), sample_rate_hz);
+        (of(false, scale_a), b.map(|_| of(true, scale_b)))
     }
 }
 
@@ -310,13 +342,21 @@ pub struct Comfort {
 /// # Panics
 /// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
 pub fn comfort(x: &[f64], sample_rate_hz: f64) -> Comfort {
-    measures(&wk_weighted(x, sample_rate_hz), sample_rate_hz)
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("comfort: {e}");
+    }
+    if x.is_empty() {
+        return measures_of(std::iter::empty, sample_rate_hz);
+    }
+    Weigher::new(x.len(), sample_rate_hz)
+        .pair_measures(x, None, sample_rate_hz)
+        .0
 }
 
 /// `comfort` of each record, with the records weighted two to a transform
 /// ([`wk_weighted_many`]): the results equal `comfort` of each record to rounding (weighted
-/// RMS, VDV and MTVV to ~1e-15 relative). One weighted record at a time is held beside the
-/// transform buffer.
+/// RMS, VDV and MTVV to ~1e-15 relative). No weighted record is kept: the measures are taken
+/// from the transform buffer, which is the only memory of the length of the padded record.
 ///
 /// # Panics
 /// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
@@ -326,30 +366,37 @@ pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
     }
     let mut out: Vec<Option<Comfort>> = vec![None; records.len()];
     let mut weighers = Vec::new();
-    let mut pair = vec![Vec::new(), Vec::new()];
     for (a, b) in pairs_of_equal_length(records) {
-        pair.iter_mut().for_each(Vec::clear);
-        if !records[a].is_empty() {
-            Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz).pair(
-                records[a],
-                b.map(|b| records[b]),
-                &mut pair,
-            );
+        if records[a].is_empty() {
+            out[a] = Some(measures_of(std::iter::empty, sample_rate_hz));
+            if let Some(b) = b {
+                out[b] = out[a].clone();
+            }
+            continue;
         }
-        out[a] = Some(measures(&pair[0], sample_rate_hz));
-        if let Some(b) = b {
-            out[b] = Some(measures(&pair[1], sample_rate_hz));
+        let (first, second) = Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz)
+            .pair_measures(records[a], b.map(|b| records[b]), sample_rate_hz);
+        out[a] = Some(first);
+        if let (Some(b), Some(second)) = (b, second) {
+            out[b] = Some(second);
         }
     }
     out.into_iter().flatten().collect()
 }
 
-fn measures(weighted: &[f64], sample_rate_hz: f64) -> Comfort {
-    let weighted_rms = rms(weighted);
+/// The comfort measures of the weighted samples `weighted()` yields (each call a fresh pass
+/// over the same samples): the arithmetic of `rms`, `vdv` and `mtvv` on them.
+fn measures_of<I: Iterator<Item = f64>>(weighted: impl Fn() -> I, sample_rate_hz: f64) -> Comfort {
+    let n = weighted().count();
+    let weighted_rms = if n == 0 {
+        0.0
+    } else {
+        (weighted().map(|v| v * v).sum::<f64>() / n as f64).sqrt()
+    };
     Comfort {
         weighted_rms,
-        vdv: vdv(weighted, sample_rate_hz),
-        mtvv: mtvv(weighted, sample_rate_hz),
+        vdv: (weighted().map(|v| (v * v) * (v * v)).sum::<f64>() / sample_rate_hz).powf(0.25),
+        mtvv: mtvv_of(weighted(), sample_rate_hz),
         reaction: comfort_reaction(weighted_rms),
     }
 }
