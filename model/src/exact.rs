@@ -196,6 +196,14 @@ impl Discretisation {
     /// of the bare products. `u0` and `du` hold `INPUT_COUNT` values.
     #[inline]
     pub fn step_fused(&self, x: &State, w0: &Harmonics, u0: &[f64], du: &[f64]) -> State {
+        let mut next = *x;
+        self.step_fused_in_place(&mut next, w0, u0, du);
+        next
+    }
+
+    /// [`Discretisation::step_fused`] on the state in place.
+    #[inline]
+    pub fn step_fused_in_place(&self, x: &mut State, w0: &Harmonics, u0: &[f64], du: &[f64]) {
         let (n, k, m) = (STATE_COUNT, HARMONIC_COUNT, INPUT_COUNT);
         debug_assert!(u0.len() == m && du.len() == m);
         let mut sum = [0.0; STATE_COUNT];
@@ -208,7 +216,9 @@ impl Discretisation {
         accumulate_columns(&mut sum, &self.columns[n..n + k], w0.as_slice());
         accumulate_columns(&mut sum, &self.columns[n + k..n + k + m], u0);
         accumulate_columns(&mut sum, &self.columns[n + k + m..], du);
-        State::from(sum)
+        for (x, s) in x.iter_mut().zip(sum) {
+            *x = s;
+        }
     }
 
     /// One exact step with inputs held (zero-order hold) and no built-in sources.

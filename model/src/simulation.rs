@@ -164,8 +164,12 @@ pub struct Simulator {
     cache: DiscretisationCache,
     /// whether the engine tone and the motor tone reach any input
     tones_on: [bool; 2],
-    /// the sources at `sources.time` (the end of the last step)
-    sources: SourcesAt,
+    /// two slots of sources: `sources[current]` at the end of the last step, the other
+    /// filled by the next (no copies)
+    sources: [SourcesAt; 2],
+    current: usize,
+    /// the last step length, s, and its sub-step count
+    substeps: (f64, usize),
 }
 
 impl Simulator {
@@ -184,7 +188,9 @@ impl Simulator {
             state: State::zeros(),
             time: 0.0,
             cache: DiscretisationCache::default(),
-            sources: SourcesAt::NONE,
+            sources: [SourcesAt::NONE; 2],
+            current: 0,
+            substeps: (f64::NAN, 1),
         }
     }
 
@@ -207,28 +213,11 @@ impl Simulator {
         self.time = time;
     }
 
-    /// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs`
-    /// (the tones `exact::sin_cos(ω t)`, the road `Road::wheel_inputs(t)`).
-    #[inline]
-    fn sources_at(&self, t: f64, at: &mut SourcesAt) {
-        let sources = &self.model.sources;
-        at.time = t;
-        if self.tones_on[0] {
-            (at.harmonics[0], at.harmonics[1]) = sin_cos(sources.engine_omega * t);
-        }
-        if self.tones_on[1] {
-            (at.harmonics[2], at.harmonics[3]) = sin_cos(sources.motor_omega * t);
-        }
-        if let Some(road) = &self.model.road {
-            (at.road, at.road_velocity) = road.wheel_inputs(t);
-        }
-    }
-
     /// The sources now, from the last step's end when it is now.
     fn sources_now(&self) -> SourcesAt {
-        let mut at = self.sources;
+        let mut at = self.sources[self.current];
         if at.time != self.time {
-            self.sources_at(self.time, &mut at);
+            fill_sources(&self.model, self.tones_on, self.time, &mut at);
         }
         at
     }
@@ -249,21 +238,31 @@ impl Simulator {
                 }
             }
         }
-        let n = self.model.substeps(h);
+        // The sub-step count of the last step length, kept: it needs a division and a ceil.
+        let n = if h == self.substeps.0 {
+            self.substeps.1
+        } else {
+            let n = self.model.substeps(h);
+            self.substeps = (h, n);
+            n
+        };
         let dt = h / n as f64;
+        let per_dt = 1.0 / dt;
         let start = self.time;
-        if self.sources.time != start {
-            let mut at = self.sources;
-            self.sources_at(start, &mut at);
-            self.sources = at;
+        if self.sources[self.current].time != start {
+            fill_sources(
+                &self.model,
+                self.tones_on,
+                start,
+                &mut self.sources[self.current],
+            );
         }
-        let mut next = self.sources;
-        let mut x = self.state;
         for k in 0..n {
             let ta = start + k as f64 * dt;
             let tb = start + (k + 1) as f64 * dt;
-            self.sources_at(tb, &mut next);
-            let at = &self.sources;
+            let (a, b) = (self.current, 1 - self.current);
+            fill_sources(&self.model, self.tones_on, tb, &mut self.sources[b]);
+            let (at, next) = (&self.sources[a], &self.sources[b]);
             // u0 = external + slope τ + road(ta), du = slope + (road(tb) - road(ta)) / dt
             let tau = ta - start;
             let mut u0 = [0.0; INPUT_COUNT];
@@ -277,18 +276,17 @@ impl Simulator {
                     let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
                     u0[d] += at.road[i];
                     u0[v] += at.road_velocity[i];
-                    du[d] += (next.road[i] - at.road[i]) / dt;
-                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) / dt;
+                    du[d] += (next.road[i] - at.road[i]) * per_dt;
+                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
                 }
             }
             let model = &self.model;
             let d = self
                 .cache
                 .get_ref(&model.space.a, &model.space.b, &model.sources, dt);
-            x = d.step_fused(&x, &at.harmonics, &u0, &du);
-            self.sources = next;
+            d.step_fused_in_place(&mut self.state, &at.harmonics, &u0, &du);
+            self.current = b;
         }
-        self.state = x;
         self.time = start + h;
         Ok(())
     }
@@ -325,6 +323,23 @@ impl Simulator {
     /// Discretisations held in the cache (for tests of the cache).
     pub fn cached_step_lengths(&self) -> usize {
         self.cache.len()
+    }
+}
+
+/// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs` (the
+/// tones `exact::sin_cos(ω t)` of those on, the road `Road::wheel_inputs(t)`).
+#[inline]
+fn fill_sources(model: &Model, tones_on: [bool; 2], t: f64, at: &mut SourcesAt) {
+    let sources = &model.sources;
+    at.time = t;
+    if tones_on[0] {
+        (at.harmonics[0], at.harmonics[1]) = sin_cos(sources.engine_omega * t);
+    }
+    if tones_on[1] {
+        (at.harmonics[2], at.harmonics[3]) = sin_cos(sources.motor_omega * t);
+    }
+    if let Some(road) = &model.road {
+        (at.road, at.road_velocity) = road.wheel_inputs(t);
     }
 }
 
