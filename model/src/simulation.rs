@@ -8,12 +8,12 @@
 //! of road travel (and an eighth of a block edge), over which the road displacement and
 //! velocity vary linearly between their exact values (first-order hold, integrated exactly).
 
-use crate::exact::{DiscretisationCache, HarmonicInputs, HarmonicSources};
+use crate::exact::{sin_cos, DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
 use crate::parameters::{ParameterError, Parameters};
 use crate::road::Road;
 use crate::state_space::{
-    Input, State, StateSpace, ENGINE_FORCE, MOTOR_FORCE, OUTPUT_COUNT, ROAD_DISPLACEMENT,
-    ROAD_VELOCITY,
+    Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
+    ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
 };
 use crate::vehicle::WHEEL_COUNT;
 use std::f64::consts::PI;
@@ -118,23 +118,79 @@ pub enum StepError {
     BadInput { index: usize, value: f64 },
 }
 
+/// The built-in sources at one time: the generator states of the tones that are on (the
+/// others 0: their input columns are 0) and the road under each wheel.
+#[derive(Debug, Clone, Copy)]
+struct SourcesAt {
+    /// time since the start, s (NaN: nothing held)
+    time: f64,
+    harmonics: Harmonics,
+    /// road displacement under each wheel, m
+    road: [f64; WHEEL_COUNT],
+    /// road vertical velocity under each wheel, m/s
+    road_velocity: [f64; WHEEL_COUNT],
+}
+
+impl SourcesAt {
+    const NONE: SourcesAt = SourcesAt {
+        time: f64::NAN,
+        harmonics: Harmonics::new(0.0, 0.0, 0.0, 0.0),
+        road: [0.0; WHEEL_COUNT],
+        road_velocity: [0.0; WHEEL_COUNT],
+    };
+
+    /// The road as inputs (0 but at the road's places).
+    fn road_inputs(&self) -> Input {
+        let mut u = Input::zeros();
+        for i in 0..WHEEL_COUNT {
+            u[ROAD_DISPLACEMENT + i] = self.road[i];
+            u[ROAD_VELOCITY + i] = self.road_velocity[i];
+        }
+        u
+    }
+}
+
 /// A running simulation: the model, the state and the time since the start.
+///
+/// Each step evaluates the road and the tones once per sub-step boundary and keeps the values
+/// at its end for the next step and for the outputs, so a run of steps evaluates the sources
+/// once a sample; the step's products are one pass over the columns of `[Φ G Γ0 Γ1]`
+/// ([`crate::exact::accumulate_columns`]).
 #[derive(Debug, Clone)]
 pub struct Simulator {
     model: Arc<Model>,
     state: State,
     time: f64,
     cache: DiscretisationCache,
+    /// whether the engine tone and the motor tone reach any input
+    tones_on: [bool; 2],
+    /// two slots of sources: `sources[current]` at the end of the last step, the other
+    /// filled by the next (no copies)
+    sources: [SourcesAt; 2],
+    current: usize,
+    /// the last step length, s, and its sub-step count
+    substeps: (f64, usize),
 }
 
 impl Simulator {
     /// At rest in static equilibrium at time 0.
     pub fn new(model: Arc<Model>) -> Self {
+        let s = &model.sources.to_inputs;
+        let on = |j: usize| {
+            s.column(j)
+                .iter()
+                .chain(s.column(j + 1).iter())
+                .any(|v| *v != 0.0)
+        };
         Simulator {
+            tones_on: [on(0), on(2)],
             model,
             state: State::zeros(),
             time: 0.0,
             cache: DiscretisationCache::default(),
+            sources: [SourcesAt::NONE; 2],
+            current: 0,
+            substeps: (f64::NAN, 1),
         }
     }
 
@@ -157,48 +213,88 @@ impl Simulator {
         self.time = time;
     }
 
+    /// The sources now, from the last step's end when it is now.
+    fn sources_now(&self) -> SourcesAt {
+        let mut at = self.sources[self.current];
+        if at.time != self.time {
+            fill_sources(&self.model, self.tones_on, self.time, &mut at);
+        }
+        at
+    }
+
     /// Advances by `h` with external inputs `external + τ slope` over the step (τ from its
     /// start; `slope` zero for a held input), added to the built-in sources.
     pub fn step(&mut self, h: f64, external: &Input, slope: &Input) -> Result<(), StepError> {
         if !(h > 0.0 && h <= MAX_STEP) {
             return Err(StepError::BadStep(h));
         }
-        for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
-            if !value.is_finite() {
-                return Err(StepError::BadInput {
-                    index: index % external.len(),
-                    value,
-                });
-            }
-        }
-        let model = &self.model;
-        let ss = &model.space;
-        let n = model.substeps(h);
-        let dt = h / n as f64;
-        let d = self.cache.get(&ss.a, &ss.b, &model.sources, dt);
-        let start = self.time;
-        let mut x = self.state;
-        match &model.road {
-            None => {
-                let w = model.sources.state_at(start);
-                x = d.step(&x, &w, external, slope);
-            }
-            Some(road) => {
-                let mut road_a = road_inputs(road, start);
-                for k in 0..n {
-                    let ta = start + k as f64 * dt;
-                    let tb = start + (k + 1) as f64 * dt;
-                    let road_b = road_inputs(road, tb);
-                    let u0 = external + slope * (ta - start) + road_a;
-                    let du = slope + (road_b - road_a) / dt;
-                    x = d.step(&x, &model.sources.state_at(ta), &u0, &du);
-                    road_a = road_b;
+        if !all_finite(external.as_slice()) || !all_finite(slope.as_slice()) {
+            for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
+                if !value.is_finite() {
+                    return Err(StepError::BadInput {
+                        index: index % external.len(),
+                        value,
+                    });
                 }
             }
         }
-        self.state = x;
+        // The sub-step count of the last step length, kept: it needs a division and a ceil.
+        let n = if h == self.substeps.0 {
+            self.substeps.1
+        } else {
+            let n = self.model.substeps(h);
+            self.substeps = (h, n);
+            n
+        };
+        let dt = h / n as f64;
+        let per_dt = 1.0 / dt;
+        let start = self.time;
+        if self.sources[self.current].time != start {
+            fill_sources(
+                &self.model,
+                self.tones_on,
+                start,
+                &mut self.sources[self.current],
+            );
+        }
+        for k in 0..n {
+            let ta = start + k as f64 * dt;
+            let tb = start + (k + 1) as f64 * dt;
+            let (a, b) = (self.current, 1 - self.current);
+            fill_sources(&self.model, self.tones_on, tb, &mut self.sources[b]);
+            let (at, next) = (&self.sources[a], &self.sources[b]);
+            // u0 = external + slope τ + road(ta), du = slope + (road(tb) - road(ta)) / dt
+            let tau = ta - start;
+            let mut u0 = [0.0; INPUT_COUNT];
+            let mut du = [0.0; INPUT_COUNT];
+            for i in 0..INPUT_COUNT {
+                u0[i] = external[i] + slope[i] * tau;
+                du[i] = slope[i];
+            }
+            if self.model.road.is_some() {
+                for i in 0..WHEEL_COUNT {
+                    let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
+                    u0[d] += at.road[i];
+                    u0[v] += at.road_velocity[i];
+                    du[d] += (next.road[i] - at.road[i]) * per_dt;
+                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
+                }
+            }
+            let model = &self.model;
+            let d = self
+                .cache
+                .get_ref(&model.space.a, &model.space.b, &model.sources, dt);
+            d.step_fused_in_place(&mut self.state, &at.harmonics, &u0, &du);
+            self.current = b;
+        }
         self.time = start + h;
         Ok(())
+    }
+
+    /// The inputs now: `external` plus the built-in sources.
+    fn inputs_now(&self, external: &Input) -> Input {
+        let at = self.sources_now();
+        external + (self.model.sources.to_inputs * at.harmonics + at.road_inputs())
     }
 
     /// All outputs now, with the external inputs `external` (the values held over the step
@@ -209,9 +305,19 @@ impl Simulator {
         y
     }
 
+    /// All outputs now (as [`Simulator::outputs`]), written into `y` (length
+    /// [`OUTPUT_COUNT`]).
     pub fn outputs_into(&self, external: &Input, y: &mut [f64]) {
-        let u = external + self.model.source_inputs(self.time);
+        let u = self.inputs_now(external);
         self.model.space.outputs_into(&self.state, &u, y);
+    }
+
+    /// The outputs of `rows` now, written into `y` (one value a row, in the rows' order):
+    /// the same values as [`Simulator::outputs_into`] at those indices, at the cost of the
+    /// rows asked for.
+    pub fn selected_outputs_into(&self, external: &Input, rows: &OutputRows, y: &mut [f64]) {
+        let u = self.inputs_now(external);
+        rows.evaluate_into(&self.state, &u, y);
     }
 
     /// Discretisations held in the cache (for tests of the cache).
@@ -220,14 +326,93 @@ impl Simulator {
     }
 }
 
-fn road_inputs(road: &Road, t: f64) -> Input {
-    let (q, qd) = road.wheel_inputs(t);
-    let mut u = Input::zeros();
-    for i in 0..WHEEL_COUNT {
-        u[ROAD_DISPLACEMENT + i] = q[i];
-        u[ROAD_VELOCITY + i] = qd[i];
+/// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs` (the
+/// tones `exact::sin_cos(ω t)` of those on, the road `Road::wheel_inputs(t)`).
+#[inline]
+fn fill_sources(model: &Model, tones_on: [bool; 2], t: f64, at: &mut SourcesAt) {
+    let sources = &model.sources;
+    at.time = t;
+    if tones_on[0] {
+        (at.harmonics[0], at.harmonics[1]) = sin_cos(sources.engine_omega * t);
     }
-    u
+    if tones_on[1] {
+        (at.harmonics[2], at.harmonics[3]) = sin_cos(sources.motor_omega * t);
+    }
+    if let Some(road) = &model.road {
+        (at.road, at.road_velocity) = road.wheel_inputs(t);
+    }
+}
+
+/// Whether every value is finite, without a branch a value: a value is NaN or infinite when
+/// its exponent bits are all ones, and then adding one to the exponent carries into the sign
+/// bit.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let carries = values
+        .iter()
+        .fold(0u64, |acc, v| acc | ((v.to_bits() & EXPONENT) + (1 << 52)));
+    carries >> 63 == 0
+}
+
+/// Some rows of the output equation `y = C x + D u`, each held contiguously, so that a run
+/// computes only the outputs it records. Row k gives the same value as
+/// `StateSpace::outputs_into` at `channels[k]`: `Σ_j C_ij x_j` and `Σ_j D_ij u_j` are summed in
+/// the same order, then added.
+#[derive(Debug, Clone)]
+pub struct OutputRows {
+    channels: Vec<usize>,
+    state_rows: Vec<[f64; STATE_COUNT]>,
+    input_rows: Vec<[f64; INPUT_COUNT]>,
+}
+
+impl OutputRows {
+    /// The rows of the outputs `channels` (indices of [`crate::state_space::output_table`]).
+    ///
+    /// # Panics
+    /// If a channel is not below [`OUTPUT_COUNT`].
+    pub fn new(space: &StateSpace, channels: &[usize]) -> Self {
+        for &c in channels {
+            assert!(
+                c < OUTPUT_COUNT,
+                "output index {c} is not below {OUTPUT_COUNT}"
+            );
+        }
+        OutputRows {
+            channels: channels.to_vec(),
+            state_rows: channels
+                .iter()
+                .map(|&c| std::array::from_fn(|j| space.c[(c, j)]))
+                .collect(),
+            input_rows: channels
+                .iter()
+                .map(|&c| std::array::from_fn(|j| space.d[(c, j)]))
+                .collect(),
+        }
+    }
+
+    /// The output indices, in the rows' order.
+    pub fn channels(&self) -> &[usize] {
+        &self.channels
+    }
+
+    pub fn len(&self) -> usize {
+        self.channels.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.channels.is_empty()
+    }
+
+    /// `y[k] = C[channels[k]] x + D[channels[k]] u`.
+    #[inline]
+    pub fn evaluate_into(&self, x: &State, u: &Input, y: &mut [f64]) {
+        for ((c, d), y) in self.state_rows.iter().zip(&self.input_rows).zip(y) {
+            let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
+            let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
+            *y = from_state + from_inputs;
+        }
+    }
 }
 
 /// Sampled output histories of a run from rest.
@@ -244,6 +429,11 @@ pub struct TimeSeries {
 /// Runs the built-in sources alone from rest for `duration_s`, sampling `channels` at
 /// `sample_rate_hz` (one exact step per sample). `progress` is told the fraction done now and
 /// then and stops the run when it returns false.
+///
+/// Only the outputs in `channels` are computed ([`OutputRows`]), and the sources are
+/// evaluated once a sample (see [`Simulator`]): the cost is one step and `channels.len()`
+/// output rows a sample, linear in the duration and the rate; the memory is the histories,
+/// `8 × channels.len()` bytes a sample, allocated once.
 pub fn run(
     model: Arc<Model>,
     duration_s: f64,
@@ -253,13 +443,14 @@ pub fn run(
 ) -> Result<Option<TimeSeries>, StepError> {
     let samples = (duration_s * sample_rate_hz).round() as usize;
     let h = 1.0 / sample_rate_hz;
+    let rows = OutputRows::new(&model.space, channels);
     let mut sim = Simulator::new(model);
     let zero = Input::zeros();
     let mut values: Vec<Vec<f64>> = channels
         .iter()
         .map(|_| Vec::with_capacity(samples + 1))
         .collect();
-    let mut y = vec![0.0; OUTPUT_COUNT];
+    let mut y = vec![0.0; channels.len()];
     let report_every = (samples / 100).max(1);
     for k in 0..=samples {
         if k > 0 {
@@ -267,9 +458,9 @@ pub fn run(
             let h_k = k as f64 * h - sim.time();
             sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
         }
-        sim.outputs_into(&zero, &mut y);
-        for (history, &c) in values.iter_mut().zip(channels) {
-            history.push(y[c]);
+        sim.selected_outputs_into(&zero, &rows, &mut y);
+        for (history, &v) in values.iter_mut().zip(&y) {
+            history.push(v);
         }
         if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
             return Ok(None);
@@ -462,6 +653,85 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn selected_outputs_are_the_full_outputs_bit_for_bit() {
+        let p = Parameters {
+            road_grade: 4.0,
+            engine_excitation: 1.0,
+            motor_excitation: 1.0,
+            block_1_height: 0.05,
+            ..Default::default()
+        };
+        let m = model(p);
+        let all: Vec<usize> = (0..OUTPUT_COUNT).collect();
+        let rows = OutputRows::new(&m.space, &all);
+        let picked = [0, 3, 17, OUTPUT_COUNT - 1, 0];
+        let some = OutputRows::new(&m.space, &picked);
+        let mut sim = Simulator::new(m.clone());
+        let u = some_input();
+        let (mut full, mut y, mut z) = (vec![0.0; OUTPUT_COUNT], vec![0.0; OUTPUT_COUNT], [0.0; 5]);
+        for k in 0..300 {
+            sim.step(1.0 / 2560.0, &u, &(u * 0.1)).unwrap();
+            if k % 7 == 0 {
+                // a rollback: the sources are evaluated afresh
+                sim.restore(*sim.state(), sim.time());
+            }
+            sim.outputs_into(&u, &mut full);
+            // against the state space's own product, with the sources as the model gives them
+            let inputs = u + m.source_inputs(sim.time());
+            let reference = m.space.outputs(sim.state(), &inputs);
+            assert_eq!(full, reference, "step {k}");
+            sim.selected_outputs_into(&u, &rows, &mut y);
+            assert_eq!(y, full);
+            sim.selected_outputs_into(&u, &some, &mut z);
+            assert_eq!(
+                z.to_vec(),
+                picked.iter().map(|&c| full[c]).collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn run_records_what_steps_and_outputs_give() {
+        let p = Parameters {
+            road_grade: 4.0,
+            engine_excitation: 1.0,
+            motor_excitation: 1.0,
+            ..Default::default()
+        };
+        let m = model(p);
+        let channels = [0, 2, 20];
+        let fs = 512.0;
+        let series = run(m.clone(), 3.0, fs, &channels, |_| true)
+            .unwrap()
+            .unwrap();
+        let mut sim = Simulator::new(m);
+        let zero = Input::zeros();
+        for k in 0..series.values[0].len() {
+            if k > 0 {
+                sim.step(k as f64 * (1.0 / fs) - sim.time(), &zero, &zero)
+                    .unwrap();
+            }
+            let y = sim.outputs(&zero);
+            for (c, history) in channels.iter().zip(&series.values) {
+                assert_eq!(history[k], y[*c], "sample {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn all_finite_finds_every_non_finite_value() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
+            for at in 0..5 {
+                let mut v = [1.0, -0.0, f64::MAX, f64::MIN_POSITIVE / 4.0, -3e300];
+                assert!(all_finite(&v));
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
+        assert!(all_finite(&[]));
     }
 
     #[test]

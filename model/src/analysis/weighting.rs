@@ -1,0 +1,437 @@
+//! The ISO 2631-1 frequency weighting Wk and the comfort measures built on it.
+
+use std::f64::consts::PI;
+
+use std::sync::Arc;
+
+use super::check_sample_rate;
+use super::fft::{self, fast_fft_length};
+use super::stats::mtvv_of;
+use num_complex::Complex64;
+use rustfft::Fft;
+
+// ISO 2631-1:1997 Table 3 / ISO 8041-1:2017 Table 3 parameters of Wk, Hz and dimensionless.
+/// High-pass corner of the band limiting, Hz.
+pub const WK_F1_HZ: f64 = 0.4;
+/// Low-pass corner of the band limiting, Hz.
+pub const WK_F2_HZ: f64 = 100.0;
+/// a-v transition: zero (f3) and pole (f4) frequencies, Hz, and the pole's quality factor Q4.
+pub const WK_F3_HZ: f64 = 12.5;
+pub const WK_F4_HZ: f64 = 12.5;
+pub const WK_Q4: f64 = 0.63;
+/// Upward step: zero (f5, Q5) and pole (f6, Q6), Hz and dimensionless.
+pub const WK_F5_HZ: f64 = 2.37;
+pub const WK_Q5: f64 = 0.91;
+pub const WK_F6_HZ: f64 = 3.35;
+pub const WK_Q6: f64 = 0.91;
+
+/// The ISO 2631-1:1997 (and ISO 8041-1:2017) frequency weighting Wk, vertical whole-body
+/// vibration, seated, as its analogue transfer function evaluated at `s = j 2π f_hz`
+/// (dimensionless, complex; `f_hz` may be negative, giving the complex conjugate):
+///
+/// ```text
+/// Wk = Hh Hl Ht Hs
+/// Hh = s² / (s² + ω1 s / Q1 + ω1²)                               band limiting, high pass
+/// Hl = ω2² / (s² + ω2 s / Q2 + ω2²)                              band limiting, low pass
+/// Ht = (1 + s/ω3) / (1 + s / (Q4 ω4) + s²/ω4²)                   a-v transition
+/// Hs = (ω5/ω6)² (1 + s / (Q5 ω5) + s²/ω5²) / (1 + s / (Q6 ω6) + s²/ω6²)   upward step
+/// ```
+///
+/// with `ωi = 2π fi`, f1 = 0.4 Hz, f2 = 100 Hz, Q1 = Q2 = 1/√2 (Butterworth), f3 = f4 = 12.5 Hz,
+/// Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91, gain 1.
+pub fn wk_weighting(f_hz: f64) -> Complex64 {
+    let s = Complex64::new(0.0, 2.0 * PI * f_hz);
+    let w = |f: f64| 2.0 * PI * f;
+    let (w1, w2, w3, w4, w5, w6) = (
+        w(WK_F1_HZ),
+        w(WK_F2_HZ),
+        w(WK_F3_HZ),
+        w(WK_F4_HZ),
+        w(WK_F5_HZ),
+        w(WK_F6_HZ),
+    );
+    let q_butterworth = std::f64::consts::FRAC_1_SQRT_2;
+    let high_pass = s * s / (s * s + s * (w1 / q_butterworth) + w1 * w1);
+    let low_pass = w2 * w2 / (s * s + s * (w2 / q_butterworth) + w2 * w2);
+    let transition = (1.0 + s / w3) / (1.0 + s / (WK_Q4 * w4) + s * s / (w4 * w4));
+    let step = (1.0 + s / (WK_Q5 * w5) + s * s / (w5 * w5))
+        / (1.0 + s / (WK_Q6 * w6) + s * s / (w6 * w6))
+        * ((w5 / w6) * (w5 / w6));
+    high_pass * low_pass * transition * step
+}
+
+/// Lag after which Wk's impulse response has died out, s: its slowest poles (the 0.4 Hz
+/// Butterworth high pass) decay as e^(-2π 0.4 t / √2) = e^(-1.78 t/s), below 4e-16 of their
+/// start after 20 s. The padding leaves at least this much room before what wraps round.
+pub const WK_RESPONSE_DURATION_S: f64 = 20.0;
+
+/// The transform length the Wk weighting pads a record of `n` samples at `sample_rate_hz` to:
+/// the smallest `2^a 3^b 5^c` ([`fast_fft_length`]) ≥ `n + max(n, m)`, m the samples in
+/// [`WK_RESPONSE_DURATION_S`]; 0 for an empty record.
+pub fn wk_padded_length(n: usize, sample_rate_hz: f64) -> usize {
+    if n == 0 {
+        return 0;
+    }
+    // `as usize` saturates; the rate is checked finite and > 0 by the callers.
+    let response = (WK_RESPONSE_DURATION_S * sample_rate_hz).ceil() as usize;
+    fast_fft_length(n.saturating_add(n.max(response)))
+}
+
+/// The Wk-weighted signal (same unit as `x`), by applying `wk_weighting` in the frequency
+/// domain: `x` is zero-padded to `L = wk_padded_length(len(x), fs)`, the smallest length
+/// whose only prime factors are 2, 3 and 5 and that is at least 2 len(x) and len(x) + 20 s
+/// of samples (until 2026-12: the next power of two ≥ 2 len(x); the weighted RMS, VDV and
+/// MTVV of the presets' records are the same to 1e-12), transformed, each bin k multiplied by
+/// Wk at its frequency (`k fs / L`, negative above `L/2`), transformed back, and the first
+/// len(x) samples kept. The padding keeps the response to the end of the record from wrapping
+/// round onto its start (the circular convolution then only wraps lags longer than the record
+/// and than [`WK_RESPONSE_DURATION_S`], where Wk's response, slowest pole e^(-1.78 t/s), has
+/// died out), so the result is that of
+/// the analogue weighting started at rest at the first sample, as far as sampled data can
+/// hold it: Wk is cut off at Nyquist, so the response to a pulse rings a little ahead of it
+/// too (a few 1e-6 of its peak at 200 Hz, less at higher rates, since |Wk(fs/2)| falls). Wk's
+/// zero at DC removes the mean. At the Nyquist bin (even L) a real signal can carry only the
+/// real part of Wk, which is what is applied there. This is what numpy's
+/// `irfft(rfft(x, L) * Wk(rfftfreq(L, 1/fs)), L)[:len(x)]` gives.
+///
+/// The FFT plans and the weights are shared with every other call (see
+/// [`super::fft`]); [`wk_weighted_many`] weighs several records two to a transform.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn wk_weighted(x: &[f64], sample_rate_hz: f64) -> Vec<f64> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("wk_weighted: {e}");
+    }
+    if x.is_empty() {
+        return Vec::new();
+    }
+    let mut out = vec![Vec::new()];
+    Weigher::new(x.len(), sample_rate_hz).pair(x, None, &mut out);
+    out.pop().unwrap_or_default()
+}
+
+/// `wk_weighted` of each record, two records of the same length to one complex transform
+/// (the first as its real part, the second as its imaginary part: Wk is the transform of a
+/// real response, so the weighted pair comes back as real and imaginary part). Each record
+/// is scaled by a power of two (exactly) to an amplitude near 1 before it is packed, so that
+/// a large record does not bury a small one in its rounding: the results equal
+/// `wk_weighted` of each record to rounding (~1e-15 of each record's own amplitude).
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn wk_weighted_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Vec<f64>> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("wk_weighted_many: {e}");
+    }
+    let mut out: Vec<Vec<f64>> = vec![Vec::new(); records.len()];
+    let mut weighers = Vec::new();
+    for (a, b) in pairs_of_equal_length(records) {
+        if records[a].is_empty() {
+            continue;
+        }
+        let mut pair = vec![Vec::new(), Vec::new()];
+        Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz).pair(
+            records[a],
+            b.map(|b| records[b]),
+            &mut pair,
+        );
+        if let Some(b) = b {
+            out[b] = pair.pop().unwrap_or_default();
+        }
+        out[a] = pair.swap_remove(0);
+    }
+    out
+}
+
+/// The records paired in order, each with the next unpaired record of its length (the last
+/// of an odd count of a length alone).
+fn pairs_of_equal_length(records: &[&[f64]]) -> Vec<(usize, Option<usize>)> {
+    let mut used = vec![false; records.len()];
+    let mut pairs = Vec::new();
+    for a in 0..records.len() {
+        if used[a] {
+            continue;
+        }
+        used[a] = true;
+        let b = (a + 1..records.len()).find(|&b| !used[b] && records[b].len() == records[a].len());
+        if let Some(b) = b {
+            used[b] = true;
+        }
+        pairs.push((a, b));
+    }
+    pairs
+}
+
+/// The power of two nearest above the largest magnitude of `x` (1 for a record of zeros or
+/// of non-finite values): dividing by it is exact and brings the record to within [0.5, 1].
+fn power_of_two_scale(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return 1.0;
+    }
+    let e = m.log2().ceil().clamp(-1000.0, 1000.0) as i32;
+    2f64.powi(e)
+}
+
+/// The transform, weights and buffers of the weighting of records of one length, reused for
+/// every pair of that length in a call. One forward plan serves both ways: the inverse
+/// transform of `Y` is the conjugate of the forward transform of `conj(Y)`.
+struct Weigher {
+    /// record length, samples
+    n: usize,
+    len: usize,
+    fft: Arc<dyn Fft<f64>>,
+    weights: Arc<[Complex64]>,
+    buffer: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl Weigher {
+    fn new(n: usize, sample_rate_hz: f64) -> Self {
+        let len = wk_padded_length(n, sample_rate_hz);
+        let fft = fft::forward(len);
+        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        Weigher {
+            n,
+            len,
+            weights: fft::wk_half_spectrum(len, sample_rate_hz),
+            fft,
+            buffer: Vec::new(),
+            scratch,
+        }
+    }
+
+    /// The weigher for records of `n` samples among `weighers`, made when missing.
+    fn for_length(weighers: &mut Vec<Weigher>, n: usize, sample_rate_hz: f64) -> &mut Weigher {
+        let pos = match weighers.iter().position(|w| w.n == n) {
+            Some(pos) => pos,
+            None => {
+                weighers.push(Weigher::new(n, sample_rate_hz));
+                weighers.len() - 1
+            }
+        };
+        &mut weighers[pos]
+    }
+
+    /// Transforms `a` (and `b`, of the same length, packed as the imaginary part), weighs
+    /// and transforms back in the buffer; returns the two records' scales. Their weighted
+    /// samples are then `buffer[i].re / len * scale_a` and `-buffer[i].im / len * scale_b`.
+    fn transform(&mut self, a: &[f64], b: Option<&[f64]>) -> (f64, f64) {
+        let (n, len) = (self.n, self.len);
+        debug_assert!(a.len() == n && b.is_none_or(|b| b.len() == n));
+        // Powers of two: exact, so a record alone weighs the same as unscaled.
+        let (scale_a, scale_b) = (power_of_two_scale(a), b.map_or(1.0, power_of_two_scale));
+        let (inv_a, inv_b) = (1.0 / scale_a, 1.0 / scale_b);
+        let buffer = &mut self.buffer;
+        buffer.clear();
+        buffer.reserve_exact(len);
+        match b {
+            Some(b) => buffer.extend(
+                a.iter()
+                    .zip(b)
+                    .map(|(&p, &q)| Complex64::new(p * inv_a, q * inv_b)),
+            ),
+            None => buffer.extend(a.iter().map(|&p| Complex64::new(p * inv_a, 0.0))),
+        }
+        buffer.resize(len, Complex64::new(0.0, 0.0));
+        self.fft.process_with_scratch(buffer, &mut self.scratch);
+        let (low, high) = buffer.split_at_mut(len / 2 + 1);
+        // The weighted spectrum, conjugated for the inverse by a forward transform.
+        for (z, w) in low.iter_mut().zip(self.weights.iter()) {
+            *z = (*z * w).conj();
+        }
+        // Bin len - k (k = 1 .. ceil(len/2) - 1) carries the conjugate weight of bin k.
+        for (z, w) in high.iter_mut().rev().zip(self.weights[1..].iter()) {
+            *z = (*z * w.conj()).conj();
+        }
+        self.fft.process_with_scratch(buffer, &mut self.scratch);
+        (scale_a, scale_b)
+    }
+
+    /// The weighted samples of the first (`second` false) or second record of the pair last
+    /// transformed.
+    fn weighted(&self, second: bool, scale: f64) -> impl Iterator<Item = f64> + '_ {
+        let norm = self.len as f64;
+        self.buffer[..self.n].iter().map(move |z| {
+            if second {
+                -z.im / norm * scale
+            } else {
+                z.re / norm * scale
+            }
+        })
+    }
+
+    /// Weighs `a` (and `b`) into `out[0]` (and `out[1]`).
+    fn pair(&mut self, a: &[f64], b: Option<&[f64]>, out: &mut [Vec<f64>]) {
+        let (scale_a, scale_b) = self.transform(a, b);
+        out[0].clear();
+        out[0].extend(self.weighted(false, scale_a));
+        if b.is_some() {
+            out[1].clear();
+            out[1].extend(self.weighted(true, scale_b));
+        }
+    }
+
+    /// The comfort measures of `a` (and `b`), from the buffer: no weighted record is kept.
+    fn pair_measures(
+        &mut self,
+        a: &[f64],
+        b: Option<&[f64]>,
+        sample_rate_hz: f64,
+    ) -> (Comfort, Option<Comfort>) {
+        let (scale_a, scale_b) = self.transform(a, b);
+        let of =
+            |second: bool, scale: f64| measures_of(|| self.weighted(second, scale), sample_rate_hz);
+        (of(false, scale_a), b.map(|_| of(true, scale_b)))
+    }
+}
+
+/// `wk_weighted` with a transform length `len` ≥ len(x) of the caller's choice, planned and
+/// weighted afresh: the implementation before the shared plans, kept as the tests' reference.
+#[cfg(test)]
+pub(crate) fn wk_weighted_padded(x: &[f64], sample_rate_hz: f64, len: usize) -> Vec<f64> {
+    if x.is_empty() {
+        return Vec::new();
+    }
+    let mut planner = rustfft::FftPlanner::new();
+    let forward = planner.plan_fft_forward(len);
+    let inverse = planner.plan_fft_inverse(len);
+
+    let mut buffer: Vec<Complex64> = x
+        .iter()
+        .map(|&v| Complex64::new(v, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(len)
+        .collect();
+    forward.process(&mut buffer);
+    for (k, b) in buffer.iter_mut().enumerate() {
+        let bin = if k <= len / 2 {
+            k as f64
+        } else {
+            k as f64 - len as f64
+        };
+        *b *= wk_weighting(bin * sample_rate_hz / len as f64);
+    }
+    inverse.process(&mut buffer);
+    buffer[..x.len()]
+        .iter()
+        .map(|b| b.re / len as f64)
+        .collect()
+}
+
+/// ISO 2631-1 comfort measures of a vertical seat acceleration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comfort {
+    /// RMS of the Wk-weighted acceleration, m/s².
+    pub weighted_rms: f64,
+    /// Vibration dose value of the Wk-weighted acceleration, m/s^1.75.
+    pub vdv: f64,
+    /// Maximum transient vibration value: largest 1 s running RMS (linear integration) of the
+    /// Wk-weighted acceleration, m/s².
+    pub mtvv: f64,
+    /// ISO 2631-1 Annex C comfort reaction for `weighted_rms` (see `comfort_reaction`).
+    pub reaction: &'static str,
+}
+
+/// The ISO 2631-1 comfort measures of the vertical acceleration `x` (m/s²) sampled at
+/// `sample_rate_hz`: it is weighted with `wk_weighted` (so the weighting starts at rest at the
+/// first sample: leave a start-up transient out of `x` before calling), then `rms`, `vdv` and
+/// `mtvv` of the weighted signal and the reaction of its RMS.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn comfort(x: &[f64], sample_rate_hz: f64) -> Comfort {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("comfort: {e}");
+    }
+    if x.is_empty() {
+        return measures_of(std::iter::empty, sample_rate_hz);
+    }
+    Weigher::new(x.len(), sample_rate_hz)
+        .pair_measures(x, None, sample_rate_hz)
+        .0
+}
+
+/// `comfort` of each record, with the records weighted two to a transform
+/// ([`wk_weighted_many`]): the results equal `comfort` of each record to rounding (weighted
+/// RMS, VDV and MTVV to ~1e-15 relative). No weighted record is kept: the measures are taken
+/// from the transform buffer, which is the only memory of the length of the padded record.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("comfort_many: {e}");
+    }
+    let mut out: Vec<Option<Comfort>> = vec![None; records.len()];
+    let mut weighers = Vec::new();
+    for (a, b) in pairs_of_equal_length(records) {
+        if records[a].is_empty() {
+            out[a] = Some(measures_of(std::iter::empty, sample_rate_hz));
+            if let Some(b) = b {
+                out[b] = out[a].clone();
+            }
+            continue;
+        }
+        let (first, second) = Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz)
+            .pair_measures(records[a], b.map(|b| records[b]), sample_rate_hz);
+        out[a] = Some(first);
+        if let (Some(b), Some(second)) = (b, second) {
+            out[b] = Some(second);
+        }
+    }
+    out.into_iter().flatten().collect()
+}
+
+/// The comfort measures of the weighted samples `weighted()` yields (each call a fresh pass
+/// over the same samples): the arithmetic of `rms`, `vdv` and `mtvv` on them.
+fn measures_of<I: Iterator<Item = f64>>(weighted: impl Fn() -> I, sample_rate_hz: f64) -> Comfort {
+    let n = weighted().count();
+    let weighted_rms = if n == 0 {
+        0.0
+    } else {
+        (weighted().map(|v| v * v).sum::<f64>() / n as f64).sqrt()
+    };
+    Comfort {
+        weighted_rms,
+        vdv: (weighted().map(|v| (v * v) * (v * v)).sum::<f64>() / sample_rate_hz).powf(0.25),
+        mtvv: mtvv_of(weighted(), sample_rate_hz),
+        reaction: comfort_reaction(weighted_rms),
+    }
+}
+
+/// ISO 2631-1:1997 Annex C likely reaction to a weighted RMS acceleration (m/s²) in
+/// public transport. The standard's bands overlap (less than 0.315 m/s² not uncomfortable,
+/// 0.315 to 0.63 a little, 0.5 to 1 fairly, 0.8 to 1.6 uncomfortable, 1.25 to 2.5 very, more
+/// than 2 extremely uncomfortable); this returns the label of the band with the highest lower
+/// bound that the value reaches, i.e. the most severe reaction the standard gives for it:
+///
+/// | weighted RMS, m/s² | label |
+/// |---|---|
+/// | < 0.315 | "not uncomfortable" |
+/// | 0.315 ≤ a < 0.5 | "a little uncomfortable" |
+/// | 0.5 ≤ a < 0.8 | "fairly uncomfortable" |
+/// | 0.8 ≤ a < 1.25 | "uncomfortable" |
+/// | 1.25 ≤ a ≤ 2 | "very uncomfortable" |
+/// | > 2 | "extremely uncomfortable" |
+///
+/// A NaN (no valid measurement) gives "undefined".
+pub fn comfort_reaction(weighted_rms: f64) -> &'static str {
+    let a = weighted_rms;
+    if a.is_nan() {
+        "undefined"
+    } else if a < 0.315 {
+        "not uncomfortable"
+    } else if a < 0.5 {
+        "a little uncomfortable"
+    } else if a < 0.8 {
+        "fairly uncomfortable"
+    } else if a < 1.25 {
+        "uncomfortable"
+    } else if a <= 2.0 {
+        "very uncomfortable"
+    } else {
+        "extremely uncomfortable"
+    }
+}
