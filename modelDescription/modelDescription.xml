@@ -75,175 +75,175 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="M0" valueReference="1000" description="sprung mass of both frames (no engine, no wheels, no beams)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="11000"/>
+      <Real unit="kg" min="1" max="1000000" start="11000"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="I1" valueReference="1001" description="pitch inertia of the sprung mass about G" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="40000"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="40000"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="I2" valueReference="1002" description="roll inertia of the front frame" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="3500"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="3500"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="I3" valueReference="1003" description="roll inertia of the rear frame" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="6000"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="6000"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="M1" valueReference="1004" description="mass of wheel 1 (front left) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="M2" valueReference="1005" description="mass of wheel 2 (front right) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="M3" valueReference="1006" description="mass of wheel 3 (middle left) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="M4" valueReference="1007" description="mass of wheel 4 (middle right) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 9 -->
     <ScalarVariable name="M5" valueReference="1008" description="mass of wheel 5 (rear left) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 10 -->
     <ScalarVariable name="M6" valueReference="1009" description="mass of wheel 6 (rear right) with its in-wheel motor" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="550"/>
+      <Real unit="kg" min="1" max="100000" start="550"/>
     </ScalarVariable>
     <!-- 11 -->
     <ScalarVariable name="I_beam" valueReference="1010" description="inertia of one balance beam about its pivot, wheels excluded" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="50"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="50"/>
     </ScalarVariable>
     <!-- 12 -->
     <ScalarVariable name="Me" valueReference="1011" description="engine mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="800"/>
+      <Real unit="kg" min="1" max="100000" start="800"/>
     </ScalarVariable>
     <!-- 13 -->
     <ScalarVariable name="Ie1" valueReference="1012" description="engine pitch inertia (about its lateral axis)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="120"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="120"/>
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="Ie2" valueReference="1013" description="engine roll inertia (about its longitudinal axis)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="50"/>
+      <Real unit="kg.m2" min="0.01" max="10000000" start="50"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="K1" valueReference="1014" description="front-left hydro-pneumatic spring, linearised" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="400000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="400000"/>
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="K2" valueReference="1015" description="front-right hydro-pneumatic spring, linearised" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="400000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="400000"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="C1" valueReference="1016" description="front-left hydro-pneumatic damping" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="30000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="30000"/>
     </ScalarVariable>
     <!-- 18 -->
     <ScalarVariable name="C2" valueReference="1017" description="front-right hydro-pneumatic damping" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="30000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="30000"/>
     </ScalarVariable>
     <!-- 19 -->
     <ScalarVariable name="K7" valueReference="1018" description="tyre stiffness, wheel 1 (front left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable name="K8" valueReference="1019" description="tyre stiffness, wheel 2 (front right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="K9" valueReference="1020" description="tyre stiffness, wheel 3 (middle left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 22 -->
     <ScalarVariable name="K10" valueReference="1021" description="tyre stiffness, wheel 4 (middle right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 23 -->
     <ScalarVariable name="K11" valueReference="1022" description="tyre stiffness, wheel 5 (rear left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 24 -->
     <ScalarVariable name="K12" valueReference="1023" description="tyre stiffness, wheel 6 (rear right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="1000000"/>
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="C7" valueReference="1024" description="tyre damping, wheel 1 (front left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="C8" valueReference="1025" description="tyre damping, wheel 2 (front right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 27 -->
     <ScalarVariable name="C9" valueReference="1026" description="tyre damping, wheel 3 (middle left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="C10" valueReference="1027" description="tyre damping, wheel 4 (middle right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 29 -->
     <ScalarVariable name="C11" valueReference="1028" description="tyre damping, wheel 5 (rear left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 30 -->
     <ScalarVariable name="C12" valueReference="1029" description="tyre damping, wheel 6 (rear right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="8000"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="8000"/>
     </ScalarVariable>
     <!-- 31 -->
     <ScalarVariable name="Ke" valueReference="1030" description="stiffness of each engine mount" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="500000"/>
+      <Real unit="N/m" min="10" max="10000000000" start="500000"/>
     </ScalarVariable>
     <!-- 32 -->
     <ScalarVariable name="Ce" valueReference="1031" description="damping of each engine mount" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="1200"/>
+      <Real unit="N.s/m" min="0" max="100000000" start="1200"/>
     </ScalarVariable>
     <!-- 33 -->
     <ScalarVariable name="L1" valueReference="1032" description="front axle ahead of G" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2"/>
+      <Real unit="m" min="0.01" max="100" start="2"/>
     </ScalarVariable>
     <!-- 34 -->
     <ScalarVariable name="L2" valueReference="1033" description="middle axle behind G" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.5"/>
+      <Real unit="m" min="0.01" max="100" start="1.5"/>
     </ScalarVariable>
     <!-- 35 -->
     <ScalarVariable name="L3" valueReference="1034" description="middle to rear axle" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.5"/>
+      <Real unit="m" min="0.01" max="100" start="1.5"/>
     </ScalarVariable>
     <!-- 36 -->
     <ScalarVariable name="L4" valueReference="1035" description="front track width" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2"/>
+      <Real unit="m" min="0.01" max="100" start="2"/>
     </ScalarVariable>
     <!-- 37 -->
     <ScalarVariable name="L5" valueReference="1036" description="rear track width" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2"/>
+      <Real unit="m" min="0.01" max="100" start="2"/>
     </ScalarVariable>
     <!-- 38 -->
     <ScalarVariable name="L6" valueReference="1037" description="cab ahead of G" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.2"/>
+      <Real unit="m" min="0.01" max="100" start="1.2"/>
     </ScalarVariable>
     <!-- 39 -->
     <ScalarVariable name="L8" valueReference="1038" description="engine rear mounts ahead of the cab" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.4"/>
+      <Real unit="m" min="0.01" max="100" start="0.4"/>
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="L9" valueReference="1039" description="engine length (rear to front mounts)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1"/>
+      <Real unit="m" min="0.01" max="100" start="1"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="Lf" valueReference="1040" description="lateral spacing of the front engine mounts" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.7"/>
+      <Real unit="m" min="0.01" max="100" start="0.7"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="Lr" valueReference="1041" description="lateral spacing of the rear engine mounts" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.8"/>
+      <Real unit="m" min="0.01" max="100" start="0.8"/>
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="speed" valueReference="1042" description="vehicle speed u (&gt; 0 while a road or block is on)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" displayUnit="km/h" start="8.333333333333334"/>
+      <Real unit="m/s" displayUnit="km/h" min="0" max="60" start="8.333333333333334"/>
     </ScalarVariable>
     <!-- 44 -->
     <ScalarVariable name="road_grade" valueReference="1043" description="road grade of ISO 8608 / GB 7031: none = 0, A = 1 … H = 8" causality="parameter" variability="fixed" initial="exact">
@@ -255,39 +255,39 @@
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="road_n_min" valueReference="1045" description="lowest spatial frequency of the road" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/m" start="0.011"/>
+      <Real unit="1/m" min="0.0001" max="16" start="0.011"/>
     </ScalarVariable>
     <!-- 47 -->
     <ScalarVariable name="road_n_max" valueReference="1046" description="highest spatial frequency of the road" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/m" start="2.83"/>
+      <Real unit="1/m" min="0.0001" max="16" start="2.83"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="block_1_height" valueReference="1047" description="height of block 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1" max="1" start="0"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="block_2_height" valueReference="1048" description="height of block 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1" max="1" start="0"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="block_1_position" valueReference="1049" description="start of block 1, ahead of the front axle at the start time" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="12.5"/>
+      <Real unit="m" min="-100000" max="100000" start="12.5"/>
     </ScalarVariable>
     <!-- 51 -->
     <ScalarVariable name="block_2_position" valueReference="1050" description="start of block 2, ahead of the front axle at the start time" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="22.5"/>
+      <Real unit="m" min="-100000" max="100000" start="22.5"/>
     </ScalarVariable>
     <!-- 52 -->
     <ScalarVariable name="block_1_length" valueReference="1051" description="flat top of block 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.3"/>
+      <Real unit="m" min="0" max="1000" start="0.3"/>
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="block_2_length" valueReference="1052" description="flat top of block 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.3"/>
+      <Real unit="m" min="0" max="1000" start="0.3"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="block_edge" valueReference="1053" description="length of each raised-cosine block edge" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.05"/>
+      <Real unit="m" min="0.001" max="100" start="0.05"/>
     </ScalarVariable>
     <!-- 55 -->
     <ScalarVariable name="engine_excitation" valueReference="1054" description="built-in engine force on (paper eq. 1)" causality="parameter" variability="fixed" initial="exact">
@@ -299,63 +299,63 @@
     </ScalarVariable>
     <!-- 57 -->
     <ScalarVariable name="engine_speed" valueReference="1056" description="engine speed n" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="1500"/>
+      <Real unit="rpm" min="0" max="20000" start="1500"/>
     </ScalarVariable>
     <!-- 58 -->
     <ScalarVariable name="engine_order" valueReference="1057" description="excitation order lambda of eq. 1" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1"/>
+      <Real min="0.01" max="100" start="1"/>
     </ScalarVariable>
     <!-- 59 -->
     <ScalarVariable name="engine_cylinders" valueReference="1058" description="cylinder count Z of eq. 1" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" start="6"/>
+      <Integer min="1" max="64" start="6"/>
     </ScalarVariable>
     <!-- 60 -->
     <ScalarVariable name="engine_strokes" valueReference="1059" description="stroke count tau of eq. 1" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" start="4"/>
+      <Integer min="1" max="8" start="4"/>
     </ScalarVariable>
     <!-- 61 -->
     <ScalarVariable name="engine_force" valueReference="1060" description="engine force amplitude" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="25300"/>
+      <Real unit="N" min="0" max="10000000" start="25300"/>
     </ScalarVariable>
     <!-- 62 -->
     <ScalarVariable name="engine_phase" valueReference="1061" description="engine force phase" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="motor_speed" valueReference="1062" description="drive motor speed" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="1200"/>
+      <Real unit="rpm" min="0" max="50000" start="1200"/>
     </ScalarVariable>
     <!-- 64 -->
     <ScalarVariable name="motor_pole_pairs" valueReference="1063" description="drive motor pole pairs" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" start="3"/>
+      <Integer min="1" max="100" start="3"/>
     </ScalarVariable>
     <!-- 65 -->
     <ScalarVariable name="motor_force" valueReference="1064" description="motor force amplitude, each wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="15600"/>
+      <Real unit="N" min="0" max="10000000" start="15600"/>
     </ScalarVariable>
     <!-- 66 -->
     <ScalarVariable name="motor_phase_1" valueReference="1065" description="phase of motor 1 (front left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 67 -->
     <ScalarVariable name="motor_phase_2" valueReference="1066" description="phase of motor 2 (front right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 68 -->
     <ScalarVariable name="motor_phase_3" valueReference="1067" description="phase of motor 3 (middle left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 69 -->
     <ScalarVariable name="motor_phase_4" valueReference="1068" description="phase of motor 4 (middle right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 70 -->
     <ScalarVariable name="motor_phase_5" valueReference="1069" description="phase of motor 5 (rear left)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 71 -->
     <ScalarVariable name="motor_phase_6" valueReference="1070" description="phase of motor 6 (rear right)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0"/>
+      <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 72 -->
     <ScalarVariable name="engine_frequency" valueReference="2000" description="engine excitation frequency of eq. 1, n lambda Z / (60 tau)" causality="calculatedParameter" variability="fixed" initial="calculated">

@@ -128,14 +128,18 @@ fn start_attribute(v: &Variable) -> String {
     }
 }
 
-/// min/max of Integer parameters from their rule, so that importers can check entries early.
-fn integer_bounds(v: &Variable) -> String {
+/// min/max of a Real or Integer parameter: its range in the model's parameter table, so that
+/// importers can check entries early (the FMU enforces the same range at every set).
+fn bounds(v: &Variable) -> String {
     let crate::variables::Source::Parameter(i) = v.source else {
         return String::new();
     };
-    match PARAMETER_TABLE[i].rule {
-        Rule::Count => " min=\"1\"".into(),
-        Rule::Seed => " min=\"0\" max=\"2147483647\"".into(),
+    let info = &PARAMETER_TABLE[i];
+    match v.kind {
+        VariableType::Real => format!(" min=\"{}\" max=\"{}\"", real(info.min), real(info.max)),
+        VariableType::Integer => {
+            format!(" min=\"{}\" max=\"{}\"", info.min as i64, info.max as i64)
+        }
         _ => String::new(),
     }
 }
@@ -151,9 +155,9 @@ fn type_element(v: &Variable) -> String {
             if let Some(d) = &v.display_unit {
                 write!(attrs, " displayUnit=\"{}\"", escape(d)).unwrap();
             }
-            format!("<Real{attrs}{start}/>")
+            format!("<Real{attrs}{}{start}/>", bounds(v))
         }
-        VariableType::Integer => format!("<Integer{}{start}/>", integer_bounds(v)),
+        VariableType::Integer => format!("<Integer{}{start}/>", bounds(v)),
         VariableType::Boolean => format!("<Boolean{start}/>"),
         VariableType::Enumeration => {
             format!("<Enumeration declaredType=\"RoadGrade\"{start}/>")
@@ -414,7 +418,7 @@ pub fn documentation_html(table: &VariableTable) -> String {
     h.push_str(
         "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th>\
                 <th>causality</th><th>variability</th><th>type</th><th>unit</th>\
-                <th>display unit</th><th>default</th><th>description</th></tr>\n",
+                <th>display unit</th><th>default</th><th>range</th><th>description</th></tr>\n",
     );
     for v in &table.variables {
         let kind = match v.kind {
@@ -432,10 +436,17 @@ pub fn documentation_html(table: &VariableTable) -> String {
             (VariableType::Integer, Some(s)) => (s as i64).to_string(),
             (VariableType::Real, Some(s)) => real(s),
         };
+        let range = match v.source {
+            crate::variables::Source::Parameter(i) => {
+                let info = &PARAMETER_TABLE[i];
+                format!("{} … {}", real(info.min), real(info.max))
+            }
+            _ => String::new(),
+        };
         writeln!(
             h,
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{kind}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(&v.name),
             v.value_reference,
             v.causality.name(),
@@ -443,6 +454,7 @@ pub fn documentation_html(table: &VariableTable) -> String {
             escape(&v.unit),
             escape(v.display_unit.as_deref().unwrap_or("")),
             escape(&default),
+            escape(&range),
             escape(&v.description),
         )
         .unwrap();

@@ -84,6 +84,87 @@ fn list<T: Display>(values: &[T]) -> String {
     format!("[{}]", s.join(", "))
 }
 
+/// A C array argument of `n` entries, read one entry at a time and never turned into a
+/// slice: the count is the caller's word, so entries are read only as far as the checks
+/// reach (a bad reference ends the call before anything past it is read).
+#[derive(Clone, Copy)]
+struct CArray<T> {
+    p: *const T,
+    n: usize,
+}
+
+impl<T: Copy> CArray<T> {
+    /// NULL is an error unless `n` is 0.
+    fn new(p: *const T, n: usize, what: &str) -> Result<Self, String> {
+        if n != 0 && p.is_null() {
+            Err(format!("{what} is NULL"))
+        } else {
+            Ok(CArray { p, n })
+        }
+    }
+
+    /// Entry k < n.
+    fn get(&self, k: usize) -> T {
+        assert!(k < self.n, "entry {k} of an array of {}", self.n);
+        // SAFETY: the caller passed an array of n entries (the FMI contract), k < n.
+        unsafe { self.p.add(k).read() }
+    }
+}
+
+/// An output array of `n` entries, written one entry at a time.
+#[derive(Clone, Copy)]
+struct CArrayMut<T> {
+    p: *mut T,
+    n: usize,
+}
+
+impl<T> CArrayMut<T> {
+    fn new(p: *mut T, n: usize, what: &str) -> Result<Self, String> {
+        if n != 0 && p.is_null() {
+            Err(format!("{what} is NULL"))
+        } else {
+            Ok(CArrayMut { p, n })
+        }
+    }
+
+    fn set(&self, k: usize, value: T) {
+        assert!(k < self.n, "entry {k} of an array of {}", self.n);
+        // SAFETY: the caller passed an array of n entries (the FMI contract), k < n.
+        unsafe { self.p.add(k).write(value) }
+    }
+}
+
+/// The value references of a call for a `logCalls` message, and how many of them lead the
+/// array as valid references: at most [`LOGGED_ENTRIES`], none past the first reference that
+/// is no variable (so that logging reads no further than the checks do).
+fn logged_references(inst: &Instance, vr: *const Fmi2ValueReference, n: usize) -> (String, usize) {
+    let Ok(vrs) = CArray::new(vr, n, "vr") else {
+        return ("NULL".into(), 0);
+    };
+    let mut shown = Vec::new();
+    let mut valid = 0;
+    for k in 0..n.min(LOGGED_ENTRIES) {
+        let r = vrs.get(k);
+        shown.push(r.to_string());
+        if inst.table.get(r).is_none() {
+            break;
+        }
+        valid = k + 1;
+    }
+    if n > shown.len() {
+        shown.push(format!("... ({n} in all)"));
+    }
+    (format!("[{}]", shown.join(", ")), valid)
+}
+
+/// The first `count` entries of an argument array for a `logCalls` message.
+fn logged_values<T: Copy + Display>(p: *const T, count: usize) -> String {
+    match CArray::new(p, count, "") {
+        Ok(values) => list(&(0..count).map(|k| values.get(k)).collect::<Vec<_>>()),
+        Err(_) => "NULL".into(),
+    }
+}
+
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         s.to_string()
@@ -107,7 +188,7 @@ unsafe fn call(
     c: Fmi2Component,
     function: &str,
     allowed_modes: u8,
-    describe: impl FnOnce() -> String,
+    describe: impl FnOnce(&Instance) -> String,
     body: impl FnOnce(&mut Instance) -> Result<Status, String>,
 ) -> Status {
     let Some(h) = handle(c) else {
@@ -119,7 +200,7 @@ unsafe fn call(
             instance.log(
                 Status::Ok,
                 Category::Calls,
-                &format!("{function}({})", describe()),
+                &format!("{function}({})", describe(instance)),
             );
         }
         let mode = instance.data.mode;
@@ -238,12 +319,18 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         c,
         "fmi2SetDebugLogging",
         allowed::ANY,
-        || format!("loggingOn={logging_on}, nCategories={n_categories}"),
+        |_| format!("loggingOn={logging_on}, nCategories={n_categories}"),
         |inst| {
-            let pointers = array(categories, n_categories, "categories")?;
-            let mut names = Vec::with_capacity(pointers.len());
-            for &p in pointers {
-                names.push(text(p).ok_or("a category is NULL")?);
+            let pointers = CArray::new(categories, n_categories, "categories")?;
+            // Each name checked as it is read; repeated names kept once (so the list stays
+            // as short as the set of categories, whatever the count).
+            let mut names: Vec<String> = Vec::new();
+            for k in 0..n_categories {
+                let name = text(pointers.get(k)).ok_or("a category is NULL")?;
+                crate::logging::check_category(&name)?;
+                if !names.contains(&name) {
+                    names.push(name);
+                }
             }
             inst.logger.set_debug_logging(logging_on != 0, &names)?;
             Ok(Status::Ok)
@@ -389,7 +476,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
         c,
         "fmi2SetupExperiment",
         allowed::INSTANTIATED,
-        || {
+        |_| {
             format!(
                 "toleranceDefined={tolerance_defined}, tolerance={tolerance}, startTime={start_time}, \
                  stopTimeDefined={stop_time_defined}, stopTime={stop_time}"
@@ -409,7 +496,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Status
         c,
         "fmi2EnterInitializationMode",
         allowed::INSTANTIATED,
-        String::new,
+        |_| String::new(),
         |inst| {
             inst.enter_initialization_mode();
             Ok(Status::Ok)
@@ -423,7 +510,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Status 
         c,
         "fmi2ExitInitializationMode",
         allowed::INITIALIZATION,
-        String::new,
+        |_| String::new(),
         |inst| {
             inst.exit_initialization_mode()?;
             Ok(Status::Ok)
@@ -437,7 +524,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Status {
         c,
         "fmi2Terminate",
         allowed::STEP_COMPLETE,
-        String::new,
+        |_| String::new(),
         |inst| {
             inst.terminate();
             Ok(Status::Ok)
@@ -447,10 +534,16 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Status {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Status {
-    call(c, "fmi2Reset", allowed::ANY, String::new, |inst| {
-        inst.reset();
-        Ok(Status::Ok)
-    })
+    call(
+        c,
+        "fmi2Reset",
+        allowed::ANY,
+        |_| String::new(),
+        |inst| {
+            inst.reset();
+            Ok(Status::Ok)
+        },
+    )
 }
 
 // ---- getters and setters ---------------------------------------------------------------
@@ -462,18 +555,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut Fmi2Real,
 ) -> Status {
-    call(
-        c,
-        "fmi2GetReal",
-        allowed::GET,
-        || format!("vr={}", list(array(vr, nvr, "").unwrap_or(&[]))),
-        |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            let out = array_mut(value, nvr, "value")?;
-            inst.get(vrs, Access::Real, out)?;
-            Ok(Status::Ok)
-        },
-    )
+    get_converted(c, "fmi2GetReal", Access::Real, vr, nvr, value, |v| v)
 }
 
 #[no_mangle]
@@ -507,20 +589,10 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut Fmi2String,
 ) -> Status {
-    call(
-        c,
-        "fmi2GetString",
-        allowed::GET,
-        || format!("vr={}", list(array(vr, nvr, "").unwrap_or(&[]))),
-        |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            array_mut(value, nvr, "value")?;
-            // There are no String variables: any reference is refused.
-            let mut values = vec![0.0; nvr];
-            inst.get(vrs, Access::String, &mut values)?;
-            Ok(Status::Ok)
-        },
-    )
+    // There are no String variables: every reference is refused, at the first one.
+    get_converted(c, "fmi2GetString", Access::String, vr, nvr, value, |_| {
+        ptr::null()
+    })
 }
 
 #[no_mangle]
@@ -530,24 +602,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const Fmi2Real,
 ) -> Status {
-    call(
-        c,
-        "fmi2SetReal",
-        allowed::SET,
-        || {
-            format!(
-                "vr={}, value={}",
-                list(array(vr, nvr, "").unwrap_or(&[])),
-                list(array(value, nvr, "").unwrap_or(&[]))
-            )
-        },
-        |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            let values = array(value, nvr, "value")?;
-            inst.set(vrs, Access::Real, values)?;
-            Ok(Status::Ok)
-        },
-    )
+    set_converted(c, "fmi2SetReal", Access::Real, vr, nvr, value, |v| v)
 }
 
 #[no_mangle]
@@ -578,7 +633,29 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     })
 }
 
-/// fmi2Get<Integer|Boolean>: the instance's values (held as f64) converted to the C type.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2String,
+) -> Status {
+    // There are no String variables: every reference is refused, at the first one (and no
+    // string is read; a logCalls message shows the pointers as addresses).
+    let pointers = value as *const usize;
+    set_converted(
+        c,
+        "fmi2SetString",
+        Access::String,
+        vr,
+        nvr,
+        pointers,
+        |_| 0.0,
+    )
+}
+
+/// fmi2Get<Real|Integer|Boolean|String>: every reference checked before the first value is
+/// written, values (held as f64) converted to the C type one at a time (nothing allocated).
 unsafe fn get_converted<T>(
     c: Fmi2Component,
     function: &str,
@@ -592,21 +669,18 @@ unsafe fn get_converted<T>(
         c,
         function,
         allowed::GET,
-        || format!("vr={}", list(array(vr, nvr, "").unwrap_or(&[]))),
+        |inst| format!("vr={}", logged_references(inst, vr, nvr).0),
         |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            let out = array_mut(value, nvr, "value")?;
-            let mut values = vec![0.0; nvr];
-            inst.get(vrs, access, &mut values)?;
-            for (o, v) in out.iter_mut().zip(values) {
-                *o = convert(v);
-            }
+            let vrs = CArray::new(vr, nvr, "vr")?;
+            let out = CArrayMut::new(value, nvr, "value")?;
+            inst.get_with(nvr, |k| vrs.get(k), access, |k, v| out.set(k, convert(v)))?;
             Ok(Status::Ok)
         },
     )
 }
 
-/// fmi2Set<Integer|Boolean>: the C values converted to the f64 the instance holds.
+/// fmi2Set<Real|Integer|Boolean|String>: every reference checked before the first value is
+/// read, then the C values converted one at a time to the f64 the instance holds.
 unsafe fn set_converted<T: Copy + Display>(
     c: Fmi2Component,
     function: &str,
@@ -620,41 +694,14 @@ unsafe fn set_converted<T: Copy + Display>(
         c,
         function,
         allowed::SET,
-        || {
-            format!(
-                "vr={}, value={}",
-                list(array(vr, nvr, "").unwrap_or(&[])),
-                list(array(value, nvr, "").unwrap_or(&[]))
-            )
+        |inst| {
+            let (refs, valid) = logged_references(inst, vr, nvr);
+            format!("vr={refs}, value={}", logged_values(value, valid))
         },
         |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            let values: Vec<f64> = array(value, nvr, "value")?
-                .iter()
-                .map(|&v| convert(v))
-                .collect();
-            inst.set(vrs, access, &values)?;
-            Ok(Status::Ok)
-        },
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *const Fmi2String,
-) -> Status {
-    call(
-        c,
-        "fmi2SetString",
-        allowed::SET,
-        || format!("vr={}", list(array(vr, nvr, "").unwrap_or(&[]))),
-        |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            array(value, nvr, "value")?;
-            inst.set(vrs, Access::String, &vec![0.0; nvr])?;
+            let vrs = CArray::new(vr, nvr, "vr")?;
+            let values = CArray::new(value, nvr, "value")?;
+            inst.set_with(nvr, |k| vrs.get(k), access, |k| convert(values.get(k)))?;
             Ok(Status::Ok)
         },
     )
@@ -668,7 +715,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
         c,
         "fmi2GetFMUstate",
         allowed::GET_STATE,
-        String::new,
+        |_| String::new(),
         |inst| {
             store_state(state, inst.data.clone())?;
             Ok(Status::Ok)
@@ -678,33 +725,45 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Status {
-    call(c, "fmi2SetFMUstate", allowed::ANY, String::new, |inst| {
-        let data = snapshot(state)?.data.clone();
-        inst.restore(data);
-        inst.event(&format!(
-            "FMU state restored: state {:?} at time {} s",
-            inst.data.mode,
-            inst.data.time()
-        ));
-        Ok(Status::Ok)
-    })
+    call(
+        c,
+        "fmi2SetFMUstate",
+        allowed::ANY,
+        |_| String::new(),
+        |inst| {
+            let data = snapshot(state)?.data.clone();
+            inst.restore(data);
+            inst.event(&format!(
+                "FMU state restored: state {:?} at time {} s",
+                inst.data.mode,
+                inst.data.time()
+            ));
+            Ok(Status::Ok)
+        },
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Status {
-    call(c, "fmi2FreeFMUstate", allowed::ANY, String::new, |_| {
-        if state.is_null() {
-            return Err("FMUstate pointer is NULL".into());
-        }
-        if (*state).is_null() {
-            return Ok(Status::Ok);
-        }
-        let s = snapshot(*state)?;
-        s.magic = FREED;
-        drop(Box::from_raw(s as *mut Snapshot));
-        *state = ptr::null_mut();
-        Ok(Status::Ok)
-    })
+    call(
+        c,
+        "fmi2FreeFMUstate",
+        allowed::ANY,
+        |_| String::new(),
+        |_| {
+            if state.is_null() {
+                return Err("FMUstate pointer is NULL".into());
+            }
+            if (*state).is_null() {
+                return Ok(Status::Ok);
+            }
+            let s = snapshot(*state)?;
+            s.magic = FREED;
+            drop(Box::from_raw(s as *mut Snapshot));
+            *state = ptr::null_mut();
+            Ok(Status::Ok)
+        },
+    )
 }
 
 #[no_mangle]
@@ -717,7 +776,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
         c,
         "fmi2SerializedFMUstateSize",
         allowed::ANY,
-        String::new,
+        |_| String::new(),
         |inst| {
             let s = snapshot(state)?;
             if size.is_null() {
@@ -740,7 +799,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         c,
         "fmi2SerializeFMUstate",
         allowed::ANY,
-        || format!("size={size}"),
+        |_| format!("size={size}"),
         |inst| {
             let s = snapshot(state)?;
             let bytes = serialization::encode(&s.data, &inst.guid);
@@ -769,8 +828,24 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         c,
         "fmi2DeSerializeFMUstate",
         allowed::ANY,
-        || format!("size={size}"),
+        |_| format!("size={size}"),
         |inst| {
+            // The header first: a size that disagrees with the length it declares is refused
+            // before the whole buffer is read.
+            if size >= serialization::HEADER_BYTES && !serialized_state.is_null() {
+                let header = std::slice::from_raw_parts(
+                    serialized_state as *const u8,
+                    serialization::HEADER_BYTES,
+                );
+                if let Some(declared) = serialization::declared_length(header) {
+                    if declared != size as u64 {
+                        return Err(format!(
+                            "serialized state is {size} bytes, its header says {declared} \
+                             (truncated or padded)"
+                        ));
+                    }
+                }
+            }
             let bytes = array(serialized_state as *const u8, size, "serializedState")?;
             let decoded = serialization::decode(bytes, &inst.guid)?;
             let mut data = decoded.data;
@@ -803,7 +878,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
         c,
         "fmi2GetDirectionalDerivative",
         allowed::GET,
-        String::new,
+        |_| String::new(),
         |_| Err("not provided (providesDirectionalDerivative=\"false\")".into()),
     )
 }
@@ -822,19 +897,24 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
         c,
         "fmi2SetRealInputDerivatives",
         allowed::SET,
-        || {
+        |inst| {
+            let (refs, valid) = logged_references(inst, vr, nvr);
             format!(
-                "vr={}, order={}, value={}",
-                list(array(vr, nvr, "").unwrap_or(&[])),
-                list(array(order, nvr, "").unwrap_or(&[])),
-                list(array(value, nvr, "").unwrap_or(&[]))
+                "vr={refs}, order={}, value={}",
+                logged_values(order, valid),
+                logged_values(value, valid)
             )
         },
         |inst| {
-            let vrs = array(vr, nvr, "vr")?;
-            let orders = array(order, nvr, "order")?;
-            let values = array(value, nvr, "value")?;
-            inst.set_input_derivatives(vrs, orders, values)?;
+            let vrs = CArray::new(vr, nvr, "vr")?;
+            let orders = CArray::new(order, nvr, "order")?;
+            let values = CArray::new(value, nvr, "value")?;
+            inst.set_input_derivatives_with(
+                nvr,
+                |k| vrs.get(k),
+                |k| orders.get(k),
+                |k| values.get(k),
+            )?;
             Ok(Status::Ok)
         },
     )
@@ -852,7 +932,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
         c,
         "fmi2GetRealOutputDerivatives",
         allowed::STEP_COMPLETE | Mode::Terminated as u8 | Mode::Error as u8,
-        String::new,
+        |_| String::new(),
         |_| Err("not provided (maxOutputDerivativeOrder=\"0\")".into()),
     )
 }
@@ -868,7 +948,7 @@ pub unsafe extern "C" fn fmi2DoStep(
         c,
         "fmi2DoStep",
         allowed::STEP_COMPLETE,
-        || {
+        |_| {
             format!(
                 "currentCommunicationPoint={current_communication_point}, \
                  communicationStepSize={communication_step_size}, \
@@ -884,9 +964,13 @@ pub unsafe extern "C" fn fmi2DoStep(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Status {
-    call(c, "fmi2CancelStep", allowed::ANY, String::new, |_| {
-        Err("illegal call sequence: no step is in progress (fmi2DoStep is synchronous)".into())
-    })
+    call(
+        c,
+        "fmi2CancelStep",
+        allowed::ANY,
+        |_| String::new(),
+        |_| Err("illegal call sequence: no step is in progress (fmi2DoStep is synchronous)".into()),
+    )
 }
 
 /// A status inquiry this FMU has no answer to: fmi2Discard, state unchanged.
@@ -931,7 +1015,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
         c,
         "fmi2GetStatus",
         allowed::STATUS,
-        || format!("s={kind}"),
+        |_| format!("s={kind}"),
         |inst| {
             output(value)?;
             not_available(inst, "fmi2GetStatus", kind)
@@ -949,7 +1033,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
         c,
         "fmi2GetRealStatus",
         allowed::STATUS,
-        || format!("s={kind}"),
+        |_| format!("s={kind}"),
         |inst| {
             let out = output(value)?;
             if kind == LAST_SUCCESSFUL_TIME {
@@ -972,7 +1056,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
         c,
         "fmi2GetIntegerStatus",
         allowed::STATUS,
-        || format!("s={kind}"),
+        |_| format!("s={kind}"),
         |inst| {
             output(value)?;
             not_available(inst, "fmi2GetIntegerStatus", kind)
@@ -990,7 +1074,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
         c,
         "fmi2GetBooleanStatus",
         allowed::STATUS,
-        || format!("s={kind}"),
+        |_| format!("s={kind}"),
         |inst| {
             let out = output(value)?;
             if kind == TERMINATED {
@@ -1014,7 +1098,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         c,
         "fmi2GetStringStatus",
         allowed::STATUS,
-        || format!("s={kind}"),
+        |_| format!("s={kind}"),
         |inst| {
             output(value)?;
             not_available(inst, "fmi2GetStringStatus", kind)

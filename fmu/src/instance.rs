@@ -9,6 +9,7 @@
 use crate::logging::{Category, Logger, Status};
 use crate::variables::{calculated, Access, Calculated, Causality, Source, VariableTable};
 use agrivib_model::response::natural_frequencies;
+use agrivib_model::simulation::road_substep_travel;
 use agrivib_model::state_space::{Input, INPUT_COUNT, OUTPUT_COUNT};
 use agrivib_model::{Model, Parameters, Simulator, PARAMETER_TABLE};
 use std::path::PathBuf;
@@ -18,6 +19,13 @@ use std::sync::Arc;
 /// importers send `start + n h`, which differs from the sum of the steps in the last bits
 /// (1e-9 is 4.5 million ulps at 1 s; the state error it could admit is |ẋ|·1e-9 s).
 pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// The most exact sub-steps one fmi2DoStep may take (`simulation::substep_count`: one per
+/// 1/32 m of travel on the built-in road, one per eighth of a block edge over a block). One
+/// sub-step costs about 1 µs here, so this bounds a step to about a second of work: a longer
+/// step (a high speed with a long communication step) is refused with the longest step that
+/// would be accepted, rather than running for minutes where it cannot be cancelled.
+pub const MAX_SUBSTEPS_PER_STEP: usize = 1_000_000;
 
 /// The tolerance of a time comparison at `t`, s.
 pub fn time_tolerance(t: f64) -> f64 {
@@ -298,26 +306,95 @@ impl Instance {
         Ok(v)
     }
 
+    /// Checks that `vr(k)` for k in 0..n is a variable of the family `access` (and, when
+    /// `setting`, one that may be set now), reading each reference once, in order, and
+    /// stopping at the first bad one: nothing is allocated and no value is read, so a count
+    /// larger than the caller's arrays is refused at its first bad reference. Returns whether
+    /// an output is among them.
+    fn check_references(
+        &self,
+        n: usize,
+        vr: &impl Fn(usize) -> u32,
+        access: Access,
+        setting: bool,
+    ) -> Result<bool, CallError> {
+        let mut any_output = false;
+        for k in 0..n {
+            let v = self.lookup(vr(k), access)?;
+            any_output |= matches!(v.source, Source::Output(_));
+            if setting {
+                match v.causality {
+                    Causality::Input => {}
+                    Causality::Parameter if self.data.mode == Mode::StepComplete => {
+                        return Err(format!(
+                            "parameter `{}` is fixed: it can be set only before \
+                             fmi2ExitInitializationMode",
+                            v.name
+                        ));
+                    }
+                    Causality::Parameter => {}
+                    _ => {
+                        return Err(format!(
+                            "variable `{}` has causality {} and cannot be set",
+                            v.name,
+                            v.causality.name()
+                        ))
+                    }
+                }
+            }
+        }
+        Ok(any_output)
+    }
+
     /// Values of the variables `vrs` (all of the family `access`), as f64.
     pub fn get(&mut self, vrs: &[u32], access: Access, out: &mut [f64]) -> Result<(), CallError> {
-        for (k, &vr) in vrs.iter().enumerate() {
-            let source = self.lookup(vr, access)?.source;
-            out[k] = match source {
+        self.get_with(vrs.len(), |k| vrs[k], access, |k, v| out[k] = v)
+    }
+
+    /// Values of the variables `vr(k)`, k in 0..n, handed to `write(k, value)`: every reference
+    /// is checked before the first value is written.
+    pub fn get_with(
+        &mut self,
+        n: usize,
+        vr: impl Fn(usize) -> u32,
+        access: Access,
+        mut write: impl FnMut(usize, f64),
+    ) -> Result<(), CallError> {
+        if self.check_references(n, &vr, access, false)? {
+            self.current_outputs()?;
+            // An output asked for that is not finite (an input so large that the response
+            // overflows) is an error that names it, before any value is written.
+            for k in 0..n {
+                if let Source::Output(i) = self.lookup(vr(k), access)?.source {
+                    self.check_output_finite(i)?;
+                }
+            }
+        }
+        let mut before_run: Option<Vec<f64>> = None;
+        for k in 0..n {
+            let source = self.lookup(vr(k), access)?.source;
+            let value = match source {
                 Source::Parameter(i) => self.data.parameters.get_index(i),
                 Source::Input(i) => self.data.inputs[i],
                 Source::Calculated(i) => match &self.data.run {
                     Some(run) => run.calculated[i],
-                    None => calculated_values(&*self.model()?)[i],
+                    None => {
+                        if before_run.is_none() {
+                            before_run = Some(calculated_values(&*self.model()?));
+                        }
+                        before_run.as_ref().expect("computed above")[i]
+                    }
                 },
-                Source::Output(i) => self.current_outputs()?[i],
+                Source::Output(i) => self.outputs[i],
             };
+            write(k, value);
         }
         Ok(())
     }
 
     /// The outputs at the current time with the current inputs (direct feedthrough: a set
     /// input shows at once), computed once per change.
-    fn current_outputs(&mut self) -> Result<&[f64], CallError> {
+    fn current_outputs(&mut self) -> Result<(), CallError> {
         if !self.outputs_valid {
             match &self.data.run {
                 Some(run) => run
@@ -331,45 +408,71 @@ impl Instance {
             }
             self.outputs_valid = true;
         }
-        Ok(&self.outputs)
+        Ok(())
+    }
+
+    /// Fails naming output `r` when its current value is not finite.
+    fn check_output_finite(&self, r: usize) -> Result<(), CallError> {
+        if self.outputs[r].is_finite() {
+            return Ok(());
+        }
+        let name = self
+            .table
+            .variables
+            .iter()
+            .find(|v| v.source == Source::Output(r))
+            .map_or("?", |v| v.name.as_str());
+        Err(format!(
+            "output `{name}` = {} is not finite at t = {} s: the inputs or the state \
+             overflow the model's range",
+            self.outputs[r],
+            self.data.time()
+        ))
+    }
+
+    /// Fails naming the first output that is not finite.
+    fn check_outputs_finite(&self) -> Result<(), CallError> {
+        (0..self.outputs.len()).try_for_each(|r| self.check_output_finite(r))
     }
 
     /// Sets the variables `vrs` to `values`: all or nothing. Parameters (before the end of
     /// initialisation) are checked against their own rule at once; the rules between
     /// parameters are checked at fmi2ExitInitializationMode.
     pub fn set(&mut self, vrs: &[u32], access: Access, values: &[f64]) -> Result<(), CallError> {
-        let mode = self.data.mode;
+        let n = vrs.len().min(values.len());
+        self.set_with(n, |k| vrs[k], access, |k| values[k])
+    }
+
+    /// Sets the variables `vr(k)` to `value(k)`, k in 0..n: every reference (and whether it
+    /// may be set now) is checked before the first value is read; then the values are
+    /// checked and applied, all or nothing (the staging copies are of fixed size).
+    pub fn set_with(
+        &mut self,
+        n: usize,
+        vr: impl Fn(usize) -> u32,
+        access: Access,
+        value: impl Fn(usize) -> f64,
+    ) -> Result<(), CallError> {
+        self.check_references(n, &vr, access, true)?;
         let mut inputs = self.data.inputs;
         let mut parameters: Option<Parameters> = None;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.lookup(vr, access)?;
-            match (v.causality, v.source) {
-                (Causality::Input, Source::Input(i)) => {
+        for k in 0..n {
+            let v = self.lookup(vr(k), access)?;
+            let value = value(k);
+            match v.source {
+                Source::Input(i) => {
                     if !value.is_finite() {
                         return Err(format!("input `{}` = {value} is not finite", v.name));
                     }
                     inputs[i] = value;
                 }
-                (Causality::Parameter, Source::Parameter(_)) => {
-                    if mode == Mode::StepComplete {
-                        return Err(format!(
-                            "parameter `{}` is fixed: it can be set only before \
-                             fmi2ExitInitializationMode",
-                            v.name
-                        ));
-                    }
+                Source::Parameter(_) => {
                     parameters
                         .get_or_insert(self.data.parameters)
                         .set(&v.name, value)
                         .map_err(|e| e.to_string())?;
                 }
-                _ => {
-                    return Err(format!(
-                        "variable `{}` has causality {} and cannot be set",
-                        v.name,
-                        v.causality.name()
-                    ))
-                }
+                _ => return Err(format!("variable `{}` cannot be set", v.name)),
             }
         }
         self.data.inputs = inputs;
@@ -389,15 +492,35 @@ impl Instance {
         orders: &[i32],
         values: &[f64],
     ) -> Result<(), CallError> {
-        let mut slopes = self.data.slopes;
-        for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
-            let v = self.lookup(vr, Access::Real)?;
-            let Source::Input(i) = v.source else {
+        let n = vrs.len().min(orders.len()).min(values.len());
+        self.set_input_derivatives_with(n, |k| vrs[k], |k| orders[k], |k| values[k])
+    }
+
+    /// As [`Self::set_input_derivatives`] for `vr(k)`, `order(k)`, `value(k)`, k in 0..n:
+    /// every reference is checked (a Real input) before the first order or value is read.
+    pub fn set_input_derivatives_with(
+        &mut self,
+        n: usize,
+        vr: impl Fn(usize) -> u32,
+        order: impl Fn(usize) -> i32,
+        value: impl Fn(usize) -> f64,
+    ) -> Result<(), CallError> {
+        for k in 0..n {
+            let v = self.lookup(vr(k), Access::Real)?;
+            if !matches!(v.source, Source::Input(_)) {
                 return Err(format!(
                     "variable `{}` is not an input: it has no input derivative",
                     v.name
                 ));
+            }
+        }
+        let mut slopes = self.data.slopes;
+        for k in 0..n {
+            let v = self.lookup(vr(k), Access::Real)?;
+            let Source::Input(i) = v.source else {
+                return Err(format!("variable `{}` is not an input", v.name));
             };
+            let (order, value) = (order(k), value(k));
             if order != 1 {
                 return Err(format!(
                     "derivative order {order} of input `{}`: only order 1 is supported",
@@ -441,27 +564,74 @@ impl Instance {
                 ));
             }
         }
+        // The inputs at the end of the step, where the outputs will be read: finite or refused.
+        let mut inputs_after = self.data.inputs;
+        for i in 0..INPUT_COUNT {
+            if self.data.slopes[i] != 0.0 {
+                inputs_after[i] += self.data.slopes[i] * h;
+                if !inputs_after[i].is_finite() {
+                    return Err(format!(
+                        "input `{}` = {} with derivative {} /s would reach {} at the end of a \
+                         step of {h} s",
+                        self.input_name(i),
+                        self.data.inputs[i],
+                        self.data.slopes[i],
+                        inputs_after[i]
+                    ));
+                }
+            }
+        }
         let start = self.data.start_time;
         let run = self
             .data
             .run
             .as_mut()
-            .expect("a run exists in step-complete mode");
+            .ok_or("no simulation in step-complete mode")?;
+        let substeps = run.simulator.model().substeps(h);
+        if substeps > MAX_SUBSTEPS_PER_STEP {
+            let p = run.simulator.model().parameters();
+            let longest = h * MAX_SUBSTEPS_PER_STEP as f64 / substeps as f64;
+            return Err(format!(
+                "a step of {h} s at speed {} m/s takes {substeps} exact sub-steps on the built-in \
+                 road (one per {} m of travel), more than the limit of {MAX_SUBSTEPS_PER_STEP} \
+                 per fmi2DoStep: take communication steps of at most {longest:.6e} s",
+                p.speed,
+                road_substep_travel(p).unwrap_or(f64::INFINITY)
+            ));
+        }
+        let (state_before, time_before) = (*run.simulator.state(), run.simulator.time());
         // Take the importer's time, so that rounding in the sum of steps never accumulates.
         if point != now {
-            let state = *run.simulator.state();
-            run.simulator.restore(state, point - start);
+            run.simulator.restore(state_before, point - start);
         }
         run.simulator
             .step(h, &self.data.inputs, &self.data.slopes)
             .map_err(|e| format!("step from {point} s over {h} s refused: {e}"))?;
+        let inputs_before = self.data.inputs;
         // The inputs follow their ramps to the new communication point.
-        for i in 0..INPUT_COUNT {
-            if self.data.slopes[i] != 0.0 {
-                self.data.inputs[i] += self.data.slopes[i] * h;
-            }
-        }
+        self.data.inputs = inputs_after;
         self.outputs_valid = false;
+        let checked = self
+            .current_outputs()
+            .and_then(|()| self.check_outputs_finite());
+        if let Err(e) = checked {
+            // Leave the instance where the step started, for diagnosis.
+            self.data.inputs = inputs_before;
+            if let Some(run) = self.data.run.as_mut() {
+                run.simulator.restore(state_before, time_before);
+            }
+            self.outputs_valid = false;
+            return Err(format!("step from {point} s over {h} s refused: {e}"));
+        }
         Ok(())
+    }
+
+    /// The name of input `i` (its position in `u`).
+    fn input_name(&self, i: usize) -> &str {
+        self.table
+            .variables
+            .iter()
+            .find(|v| v.source == Source::Input(i))
+            .map_or("?", |v| v.name.as_str())
     }
 }

@@ -144,6 +144,19 @@ impl Logger {
     }
 }
 
+/// Refuses a name that is no declared log category (`logAll` included).
+pub fn check_category(name: &str) -> Result<(), String> {
+    if LOG_CATEGORIES.iter().any(|(c, _)| *c == name) {
+        Ok(())
+    } else {
+        let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(c, _)| *c).collect();
+        Err(format!(
+            "unknown log category `{name}` (known: {})",
+            known.join(", ")
+        ))
+    }
+}
+
 /// A C string of `text`, with any NUL replaced (a message is never lost to a stray NUL).
 pub fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', "\u{fffd}")).expect("NULs were replaced")

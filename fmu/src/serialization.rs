@@ -87,6 +87,20 @@ pub fn encode(data: &InstanceData, guid: &str) -> Vec<u8> {
     out
 }
 
+/// The total length a buffer's header declares (`None` when `header` is shorter than a
+/// header or does not start with the magic bytes): checked against the caller's size before
+/// the whole buffer is read.
+pub fn declared_length(header: &[u8]) -> Option<u64> {
+    if header.len() < HEADER_LEN || &header[..8] != MAGIC {
+        return None;
+    }
+    let length = u64::from_le_bytes(header[20..28].try_into().ok()?);
+    length.checked_add((HEADER_LEN + CHECKSUM_LEN) as u64)
+}
+
+/// Bytes of the header ([`declared_length`] reads them).
+pub const HEADER_BYTES: usize = HEADER_LEN;
+
 /// Decodes and checks a buffer; the error says what is wrong with it.
 pub fn decode(bytes: &[u8], guid: &str) -> Result<Decoded, String> {
     if bytes.len() < HEADER_LEN + CHECKSUM_LEN {
@@ -184,6 +198,11 @@ pub fn decode(bytes: &[u8], guid: &str) -> Result<Decoded, String> {
     if !all_finite {
         return Err("serialized state holds a non-finite number".into());
     }
+    // Each parameter's own rule and range, as a set would check it (the rules between
+    // parameters are checked when the model is rebuilt, for a running state).
+    parameters
+        .validate_each()
+        .map_err(|e| format!("serialized state holds an invalid parameter: {e}"))?;
     let data = InstanceData {
         mode,
         parameters,
@@ -248,6 +267,14 @@ mod tests {
         assert_eq!(back.data.stop_time, Some(4.0));
         assert_eq!(back.data.parameters.K1, 123.0);
         assert!(back.run.is_none());
+        assert_eq!(declared_length(&bytes), Some(bytes.len() as u64));
+        // a NaN or out-of-range parameter in an otherwise well-formed buffer
+        for bad in [f64::NAN, 5e-324, -1.0] {
+            let mut d = InstanceData::new();
+            d.parameters.M0 = bad;
+            let e = decode(&encode(&d, "g"), "g").unwrap_err();
+            assert!(e.contains("`M0`"), "{e}");
+        }
         assert!(decode(&bytes, "other").unwrap_err().contains("GUID"));
         for n in 0..bytes.len() {
             assert!(decode(&bytes[..n], "g").is_err(), "truncated to {n}");

@@ -432,11 +432,22 @@ mod tests {
 
     #[test]
     fn degenerate_geometry_is_refused() {
+        // A track width of 1e-200 m leaves the front roll without a spring: its range refuses
+        // it by name first (lengths are >= 0.01 m).
         let p = Parameters {
             L4: 1e-200,
             ..Parameters::default()
         };
         let e = Vehicle::new(&p).unwrap_err();
+        assert_eq!(e.name, "L4");
+        // The singular-matrix check stays behind the ranges: K with the front roll's row and
+        // column scaled to nothing is refused.
+        let mut k = vehicle().stiffness;
+        for j in 0..DOF_COUNT {
+            k[(THETA_1, j)] *= 1e-200;
+            k[(j, THETA_1)] *= 1e-200;
+        }
+        let e = check_positive_definite(&k, "K", &Parameters::default()).unwrap_err();
         assert_eq!(e.name, "geometry");
         assert!(e.to_string().contains("singular"), "{e}");
     }
