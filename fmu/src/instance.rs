@@ -22,9 +22,10 @@ pub const TIME_TOLERANCE: f64 = 1e-9;
 
 /// The most exact sub-steps one fmi2DoStep may take (`simulation::substep_count`: one per
 /// 1/32 m of travel on the built-in road, one per eighth of a block edge over a block). One
-/// sub-step costs about 1 µs here, so this bounds a step to about a second of work: a longer
-/// step (a high speed with a long communication step) is refused with the longest step that
-/// would be accepted, rather than running for minutes where it cannot be cancelled.
+/// sub-step costs about 2.5 µs (measured: 960 000 sub-steps in 2.4 s on a busy 2-core
+/// machine), so this bounds a step to a few seconds of work: a longer step (a high speed with
+/// a long communication step) is refused with the longest step that would be accepted,
+/// rather than running for minutes where it cannot be cancelled.
 pub const MAX_SUBSTEPS_PER_STEP: usize = 1_000_000;
 
 /// The tolerance of a time comparison at `t`, s.
