@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AgriVehicle11Dof" guid="{31e94f7e-31bf-6d2f-facc-cd5f9d6ba678}" description="11-DOF ride-vibration model of a six-wheel articulated electric-drive agricultural vehicle (road, engine and motor excitation), integrated exactly" version="0.1.0" generationTool="agrivib-fmu 0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="AgriVehicle11Dof" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="AgriVehicle11Dof" guid="{1f1d0864-f016-a655-4881-a793b89888ec}" description="11-DOF ride-vibration model of a six-wheel articulated electric-drive agricultural vehicle (road, engine and motor excitation), integrated exactly" version="0.1.0" generationTool="agrivib-fmu 0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="AgriVehicle11Dof" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="2" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="kg">
       <BaseUnit kg="1"/>
@@ -358,329 +358,358 @@
       <Real unit="rad" displayUnit="deg" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <!-- 72 -->
+    <ScalarVariable name="L_hitch" valueReference="1071" description="hitch behind the rear axle (coupling port F_hitch)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.01" max="100" start="0.8"/>
+    </ScalarVariable>
+    <!-- 73 -->
     <ScalarVariable name="engine_frequency" valueReference="2000" description="engine excitation frequency of eq. 1, n lambda Z / (60 tau)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 74 -->
     <ScalarVariable name="motor_frequency" valueReference="2001" description="motor excitation frequency of eq. 4, 2 n p / 60" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 75 -->
     <ScalarVariable name="f_n_1" valueReference="2002" description="undamped natural frequency 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 76 -->
     <ScalarVariable name="f_n_2" valueReference="2003" description="undamped natural frequency 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 77 -->
     <ScalarVariable name="f_n_3" valueReference="2004" description="undamped natural frequency 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 78 -->
     <ScalarVariable name="f_n_4" valueReference="2005" description="undamped natural frequency 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 79 -->
     <ScalarVariable name="f_n_5" valueReference="2006" description="undamped natural frequency 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 80 -->
     <ScalarVariable name="f_n_6" valueReference="2007" description="undamped natural frequency 6 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 81 -->
     <ScalarVariable name="f_n_7" valueReference="2008" description="undamped natural frequency 7 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 82 -->
     <ScalarVariable name="f_n_8" valueReference="2009" description="undamped natural frequency 8 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 83 -->
     <ScalarVariable name="f_n_9" valueReference="2010" description="undamped natural frequency 9 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 84 -->
     <ScalarVariable name="f_n_10" valueReference="2011" description="undamped natural frequency 10 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 85 -->
     <ScalarVariable name="f_n_11" valueReference="2012" description="undamped natural frequency 11 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 86 -->
     <ScalarVariable name="z_road_1" valueReference="3000" description="road displacement under wheel 1 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 87 -->
     <ScalarVariable name="z_road_2" valueReference="3001" description="road displacement under wheel 2 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 88 -->
     <ScalarVariable name="z_road_3" valueReference="3002" description="road displacement under wheel 3 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 89 -->
     <ScalarVariable name="z_road_4" valueReference="3003" description="road displacement under wheel 4 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 90 -->
     <ScalarVariable name="z_road_5" valueReference="3004" description="road displacement under wheel 5 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 91 -->
     <ScalarVariable name="z_road_6" valueReference="3005" description="road displacement under wheel 6 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 92 -->
     <ScalarVariable name="v_road_1" valueReference="3006" description="road vertical velocity under wheel 1 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 93 -->
     <ScalarVariable name="v_road_2" valueReference="3007" description="road vertical velocity under wheel 2 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 94 -->
     <ScalarVariable name="v_road_3" valueReference="3008" description="road vertical velocity under wheel 3 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 95 -->
     <ScalarVariable name="v_road_4" valueReference="3009" description="road vertical velocity under wheel 4 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 96 -->
     <ScalarVariable name="v_road_5" valueReference="3010" description="road vertical velocity under wheel 5 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 97 -->
     <ScalarVariable name="v_road_6" valueReference="3011" description="road vertical velocity under wheel 6 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 98 -->
     <ScalarVariable name="F_motor_1" valueReference="3012" description="vertical motor force at wheel 1&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 99 -->
     <ScalarVariable name="F_motor_2" valueReference="3013" description="vertical motor force at wheel 2&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 100 -->
     <ScalarVariable name="F_motor_3" valueReference="3014" description="vertical motor force at wheel 3&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 101 -->
     <ScalarVariable name="F_motor_4" valueReference="3015" description="vertical motor force at wheel 4&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 102 -->
     <ScalarVariable name="F_motor_5" valueReference="3016" description="vertical motor force at wheel 5&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 103 -->
     <ScalarVariable name="F_motor_6" valueReference="3017" description="vertical motor force at wheel 6&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 104 -->
     <ScalarVariable name="F_engine" valueReference="3018" description="vertical engine force at its centre of gravity, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 105 -->
+    <ScalarVariable name="F_cab" valueReference="3019" description="coupling port: vertical force on the front frame at the cab point (L6, 0), positive up (a seat or cab suspension pushing back) (added to the built-in sources)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 106 -->
+    <ScalarVariable name="F_hitch" valueReference="3020" description="coupling port: vertical force on the rear frame at the hitch (-(L2 + L3 + L_hitch), 0), positive up (an implement pushing back) (added to the built-in sources)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 107 -->
     <ScalarVariable name="a_cab" valueReference="4000" description="vertical acceleration of the cab" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 108 -->
     <ScalarVariable name="a_susp_fl" valueReference="4001" description="vertical acceleration of the front-left suspension top (upper fulcrum of the left suspension)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 109 -->
     <ScalarVariable name="a_rear_frame" valueReference="4002" description="vertical acceleration of the rear frame at the left bogie pivot" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 110 -->
     <ScalarVariable name="a_motor_fl" valueReference="4003" description="vertical acceleration of wheel 1 (upper fulcrum of the left motor)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 111 -->
     <ScalarVariable name="F_tyre_1" valueReference="4004" description="dynamic load of tyre 1, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 112 -->
     <ScalarVariable name="F_tyre_2" valueReference="4005" description="dynamic load of tyre 2, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 113 -->
     <ScalarVariable name="F_tyre_3" valueReference="4006" description="dynamic load of tyre 3, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 114 -->
     <ScalarVariable name="F_tyre_4" valueReference="4007" description="dynamic load of tyre 4, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 115 -->
     <ScalarVariable name="F_tyre_5" valueReference="4008" description="dynamic load of tyre 5, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 116 -->
     <ScalarVariable name="F_tyre_6" valueReference="4009" description="dynamic load of tyre 6, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 114 -->
+    <!-- 117 -->
     <ScalarVariable name="d_susp_1" valueReference="4010" description="front suspension left deflection, top minus wheel, positive in extension" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 115 -->
+    <!-- 118 -->
     <ScalarVariable name="d_susp_2" valueReference="4011" description="front suspension right deflection, top minus wheel, positive in extension" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 119 -->
     <ScalarVariable name="z_a" valueReference="4012" description="bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 117 -->
+    <!-- 120 -->
     <ScalarVariable name="alpha" valueReference="4013" description="pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 118 -->
+    <!-- 121 -->
     <ScalarVariable name="theta_1" valueReference="4014" description="roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 119 -->
+    <!-- 122 -->
     <ScalarVariable name="theta_2" valueReference="4015" description="roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 120 -->
+    <!-- 123 -->
     <ScalarVariable name="z_w1" valueReference="4016" description="vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 121 -->
+    <!-- 124 -->
     <ScalarVariable name="z_w2" valueReference="4017" description="vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 122 -->
+    <!-- 125 -->
     <ScalarVariable name="beta_1" valueReference="4018" description="angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 123 -->
+    <!-- 126 -->
     <ScalarVariable name="beta_2" valueReference="4019" description="angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 124 -->
+    <!-- 127 -->
     <ScalarVariable name="z_e" valueReference="4020" description="bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 125 -->
+    <!-- 128 -->
     <ScalarVariable name="alpha_e" valueReference="4021" description="engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 126 -->
+    <!-- 129 -->
     <ScalarVariable name="theta_e" valueReference="4022" description="engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 127 -->
+    <!-- 130 -->
     <ScalarVariable name="z_a_dot" valueReference="4023" description="velocity: bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 128 -->
+    <!-- 131 -->
     <ScalarVariable name="alpha_dot" valueReference="4024" description="velocity: pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 129 -->
+    <!-- 132 -->
     <ScalarVariable name="theta_1_dot" valueReference="4025" description="velocity: roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 130 -->
+    <!-- 133 -->
     <ScalarVariable name="theta_2_dot" valueReference="4026" description="velocity: roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 131 -->
+    <!-- 134 -->
     <ScalarVariable name="z_w1_dot" valueReference="4027" description="velocity: vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 132 -->
+    <!-- 135 -->
     <ScalarVariable name="z_w2_dot" valueReference="4028" description="velocity: vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 133 -->
+    <!-- 136 -->
     <ScalarVariable name="beta_1_dot" valueReference="4029" description="velocity: angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 134 -->
+    <!-- 137 -->
     <ScalarVariable name="beta_2_dot" valueReference="4030" description="velocity: angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 135 -->
+    <!-- 138 -->
     <ScalarVariable name="z_e_dot" valueReference="4031" description="velocity: bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 136 -->
+    <!-- 139 -->
     <ScalarVariable name="alpha_e_dot" valueReference="4032" description="velocity: engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 137 -->
+    <!-- 140 -->
     <ScalarVariable name="theta_e_dot" valueReference="4033" description="velocity: engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 138 -->
+    <!-- 141 -->
     <ScalarVariable name="z_a_ddot" valueReference="4034" description="acceleration: bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 139 -->
+    <!-- 142 -->
     <ScalarVariable name="alpha_ddot" valueReference="4035" description="acceleration: pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 140 -->
+    <!-- 143 -->
     <ScalarVariable name="theta_1_ddot" valueReference="4036" description="acceleration: roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 141 -->
+    <!-- 144 -->
     <ScalarVariable name="theta_2_ddot" valueReference="4037" description="acceleration: roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 142 -->
+    <!-- 145 -->
     <ScalarVariable name="z_w1_ddot" valueReference="4038" description="acceleration: vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 143 -->
+    <!-- 146 -->
     <ScalarVariable name="z_w2_ddot" valueReference="4039" description="acceleration: vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 144 -->
+    <!-- 147 -->
     <ScalarVariable name="beta_1_ddot" valueReference="4040" description="acceleration: angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 145 -->
+    <!-- 148 -->
     <ScalarVariable name="beta_2_ddot" valueReference="4041" description="acceleration: angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 146 -->
+    <!-- 149 -->
     <ScalarVariable name="z_e_ddot" valueReference="4042" description="acceleration: bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 147 -->
+    <!-- 150 -->
     <ScalarVariable name="alpha_e_ddot" valueReference="4043" description="acceleration: engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 148 -->
+    <!-- 151 -->
     <ScalarVariable name="theta_e_ddot" valueReference="4044" description="acceleration: engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- 152 -->
+    <ScalarVariable name="z_cab" valueReference="4045" description="coupling port: vertical displacement of the cab point from static equilibrium" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 153 -->
+    <ScalarVariable name="v_cab" valueReference="4046" description="coupling port: vertical velocity of the cab point" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 154 -->
+    <ScalarVariable name="z_hitch" valueReference="4047" description="coupling port: vertical displacement of the hitch from static equilibrium" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 155 -->
+    <ScalarVariable name="v_hitch" valueReference="4048" description="coupling port: vertical velocity of the hitch" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 156 -->
+    <ScalarVariable name="a_hitch" valueReference="4049" description="coupling port: vertical acceleration of the hitch" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="104" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="105" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="106" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="107" dependencies="85 91 97" dependenciesKind="fixed fixed fixed"/>
-      <Unknown index="108" dependencies="85 91" dependenciesKind="fixed fixed"/>
-      <Unknown index="109" dependencies="86 92" dependenciesKind="fixed fixed"/>
-      <Unknown index="110" dependencies="87 93" dependenciesKind="fixed fixed"/>
-      <Unknown index="111" dependencies="88 94" dependenciesKind="fixed fixed"/>
-      <Unknown index="112" dependencies="89 95" dependenciesKind="fixed fixed"/>
-      <Unknown index="113" dependencies="90 96" dependenciesKind="fixed fixed"/>
-      <Unknown index="114" dependencies=""/>
-      <Unknown index="115" dependencies=""/>
-      <Unknown index="116" dependencies=""/>
+      <Unknown index="107" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="108" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="109" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="110" dependencies="86 92 98" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="111" dependencies="86 92" dependenciesKind="fixed fixed"/>
+      <Unknown index="112" dependencies="87 93" dependenciesKind="fixed fixed"/>
+      <Unknown index="113" dependencies="88 94" dependenciesKind="fixed fixed"/>
+      <Unknown index="114" dependencies="89 95" dependenciesKind="fixed fixed"/>
+      <Unknown index="115" dependencies="90 96" dependenciesKind="fixed fixed"/>
+      <Unknown index="116" dependencies="91 97" dependenciesKind="fixed fixed"/>
       <Unknown index="117" dependencies=""/>
       <Unknown index="118" dependencies=""/>
       <Unknown index="119" dependencies=""/>
@@ -702,20 +731,27 @@
       <Unknown index="135" dependencies=""/>
       <Unknown index="136" dependencies=""/>
       <Unknown index="137" dependencies=""/>
-      <Unknown index="138" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="139" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="138" dependencies=""/>
+      <Unknown index="139" dependencies=""/>
       <Unknown index="140" dependencies=""/>
-      <Unknown index="141" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="142" dependencies="85 91 97" dependenciesKind="fixed fixed fixed"/>
-      <Unknown index="143" dependencies="86 92 98" dependenciesKind="fixed fixed fixed"/>
-      <Unknown index="144" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="145" dependencies="87 88 89 90 93 94 95 96 99 100 101 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="146" dependencies="103" dependenciesKind="fixed"/>
-      <Unknown index="147" dependencies=""/>
-      <Unknown index="148" dependencies=""/>
+      <Unknown index="141" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="142" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="143" dependencies=""/>
+      <Unknown index="144" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="145" dependencies="86 92 98" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="146" dependencies="87 93 99" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="147" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="148" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="149" dependencies="104" dependenciesKind="fixed"/>
+      <Unknown index="150" dependencies=""/>
+      <Unknown index="151" dependencies=""/>
+      <Unknown index="152" dependencies=""/>
+      <Unknown index="153" dependencies=""/>
+      <Unknown index="154" dependencies=""/>
+      <Unknown index="155" dependencies=""/>
+      <Unknown index="156" dependencies="88 89 90 91 94 95 96 97 100 101 102 103 105 106" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="72"/>
       <Unknown index="73"/>
       <Unknown index="74"/>
       <Unknown index="75"/>
@@ -728,9 +764,7 @@
       <Unknown index="82"/>
       <Unknown index="83"/>
       <Unknown index="84"/>
-      <Unknown index="104"/>
-      <Unknown index="105"/>
-      <Unknown index="106"/>
+      <Unknown index="85"/>
       <Unknown index="107"/>
       <Unknown index="108"/>
       <Unknown index="109"/>
@@ -773,6 +807,14 @@
       <Unknown index="146"/>
       <Unknown index="147"/>
       <Unknown index="148"/>
+      <Unknown index="149"/>
+      <Unknown index="150"/>
+      <Unknown index="151"/>
+      <Unknown index="152"/>
+      <Unknown index="153"/>
+      <Unknown index="154"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

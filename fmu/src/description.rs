@@ -218,10 +218,11 @@ pub fn model_description_xml(table: &VariableTable) -> String {
         x,
         "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
          canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" \
-         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+         maxOutputDerivativeOrder=\"{}\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
          canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
-         providesDirectionalDerivative=\"false\"/>"
+         providesDirectionalDerivative=\"true\"/>",
+        crate::derivatives::MAX_OUTPUT_DERIVATIVE_ORDER
     )
     .unwrap();
 

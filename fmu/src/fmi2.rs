@@ -867,19 +867,40 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
-    _unknown: *const Fmi2ValueReference,
-    _n_unknown: usize,
-    _known: *const Fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const Fmi2Real,
-    _dv_unknown: *mut Fmi2Real,
+    unknown: *const Fmi2ValueReference,
+    n_unknown: usize,
+    known: *const Fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const Fmi2Real,
+    dv_unknown: *mut Fmi2Real,
 ) -> Status {
     call(
         c,
         "fmi2GetDirectionalDerivative",
         allowed::GET,
-        |_| String::new(),
-        |_| Err("not provided (providesDirectionalDerivative=\"false\")".into()),
+        |inst| {
+            let (known_refs, valid) = logged_references(inst, known, n_known);
+            format!(
+                "vUnknown_ref={}, vKnown_ref={known_refs}, dvKnown={}",
+                logged_references(inst, unknown, n_unknown).0,
+                logged_values(dv_known, valid)
+            )
+        },
+        |inst| {
+            let unknowns = CArray::new(unknown, n_unknown, "vUnknown_ref")?;
+            let knowns = CArray::new(known, n_known, "vKnown_ref")?;
+            let seeds = CArray::new(dv_known, n_known, "dvKnown")?;
+            let out = CArrayMut::new(dv_unknown, n_unknown, "dvUnknown")?;
+            inst.directional_derivative_with(
+                n_unknown,
+                |i| unknowns.get(i),
+                n_known,
+                |j| knowns.get(j),
+                |j| seeds.get(j),
+                |i, v| out.set(i, v),
+            )?;
+            Ok(Status::Ok)
+        },
     )
 }
 
@@ -923,17 +944,31 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: Fmi2Component,
-    _vr: *const Fmi2ValueReference,
-    _nvr: usize,
-    _order: *const Fmi2Integer,
-    _value: *mut Fmi2Real,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    order: *const Fmi2Integer,
+    value: *mut Fmi2Real,
 ) -> Status {
     call(
         c,
         "fmi2GetRealOutputDerivatives",
         allowed::STEP_COMPLETE | Mode::Terminated as u8 | Mode::Error as u8,
-        |_| String::new(),
-        |_| Err("not provided (maxOutputDerivativeOrder=\"0\")".into()),
+        |inst| {
+            let (refs, valid) = logged_references(inst, vr, nvr);
+            format!("vr={refs}, order={}", logged_values(order, valid))
+        },
+        |inst| {
+            let vrs = CArray::new(vr, nvr, "vr")?;
+            let orders = CArray::new(order, nvr, "order")?;
+            let out = CArrayMut::new(value, nvr, "value")?;
+            inst.output_derivatives_with(
+                nvr,
+                |k| vrs.get(k),
+                |k| orders.get(k),
+                |k, v| out.set(k, v),
+            )?;
+            Ok(Status::Ok)
+        },
     )
 }
 

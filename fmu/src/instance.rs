@@ -203,7 +203,7 @@ impl Instance {
     }
 
     /// The model of the current parameters: the running one, or one built on demand.
-    fn model(&mut self) -> Result<Arc<Model>, CallError> {
+    pub(crate) fn model(&mut self) -> Result<Arc<Model>, CallError> {
         if let Some(run) = &self.data.run {
             return Ok(run.simulator.model().clone());
         }
@@ -292,7 +292,11 @@ impl Instance {
 
     // ---- values ----------------------------------------------------------------------
 
-    fn lookup(&self, vr: u32, access: Access) -> Result<&crate::variables::Variable, CallError> {
+    pub(crate) fn lookup(
+        &self,
+        vr: u32,
+        access: Access,
+    ) -> Result<&crate::variables::Variable, CallError> {
         let v = self
             .table
             .get(vr)

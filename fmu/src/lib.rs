@@ -5,6 +5,7 @@
 //! - [`variables`]: the one variable table (value references, types, causalities).
 //! - [`description`]: modelDescription.xml and documentation/index.html from that table.
 //! - [`instance`]: one instance's state machine, values and stepping, in safe Rust.
+//! - [`derivatives`]: exact directional and output derivatives from the linear system.
 //! - [`serialization`]: the serialized FMU state.
 //! - [`logging`]: the importer's logger and the log categories.
 //! - [`uri`]: the fmuResourceLocation URI.
@@ -13,6 +14,7 @@
 //! `fmu/README.md` documents the decisions (value references, state machine, tolerances,
 //! serialization format).
 
+pub mod derivatives;
 pub mod description;
 mod fmi2;
 pub mod instance;

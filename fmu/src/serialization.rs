@@ -13,7 +13,7 @@
 //!
 //! Payload: mode (u8), flags (u8: bit 0 stop time defined, bit 1 running), start time (f64),
 //! stop time (f64), parameter count (u32) and the parameters (f64 each, in `PARAMETER_TABLE`
-//! order), the 19 inputs and the 19 input slopes (f64), then, when running, the simulated
+//! order), the 21 inputs and the 21 input slopes (f64), then, when running, the simulated
 //! time (f64) and the 22 states (f64). The model is rebuilt from the parameters on the way
 //! back (the assembly is deterministic, so the numbers are the same bit for bit).
 
@@ -24,7 +24,7 @@ use agrivib_model::{Parameters, PARAMETER_TABLE};
 
 pub const MAGIC: &[u8; 8] = b"AGV11DOF";
 /// Bumped whenever the layout changes; an older or newer buffer is refused.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 const CHECKSUM_LEN: usize = 8;
 

@@ -20,7 +20,7 @@
 //! | inertias `I1`, `I2`, `I3`, `I_beam`, `Ie1`, `Ie2` | 0.01 ..= 1e7 kg m² | |
 //! | stiffnesses `K1`, `K2`, `K7`..`K12`, `Ke` | 10 ..= 1e10 N/m | |
 //! | dampings `C1`, `C2`, `C7`..`C12`, `Ce` | 0 ..= 1e8 N s/m | |
-//! | lengths `L1`..`L9`, `Lf`, `Lr` | 0.01 m ..= 100 m | |
+//! | lengths `L1`..`L9`, `Lf`, `Lr`, `L_hitch` | 0.01 m ..= 100 m | |
 //! | `speed` | 0 ..= [`MAX_SPEED`] = 60 m/s (216 km/h) | the server allows 100 km/h |
 //! | `road_n_min`, `road_n_max` | 1e-4 ..= 16 1/m | 16 1/m is the road grid's Nyquist frequency |
 //! | block heights | -1 m ..= 1 m | |
@@ -241,6 +241,9 @@ parameters! {
     motor_phase_4: Real, RAD, DEG, 0.0, [-MAX_PHASE, MAX_PHASE], Finite, "phase of motor 4 (middle right)";
     motor_phase_5: Real, RAD, DEG, 0.0, [-MAX_PHASE, MAX_PHASE], Finite, "phase of motor 5 (rear left)";
     motor_phase_6: Real, RAD, DEG, 0.0, [-MAX_PHASE, MAX_PHASE], Finite, "phase of motor 6 (rear right)";
+    // Appended after the paper's parameters, so that no published position (FMU value
+    // reference 1000 + index) moves.
+    L_hitch: Real, M, None, 0.8, [0.01, 100.0], Positive, "hitch behind the rear axle (coupling port F_hitch)";
 }
 
 /// Road grade names in the order of their code (index = `road_grade` value).

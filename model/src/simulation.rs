@@ -301,7 +301,9 @@ mod tests {
         Input::from_fn(|i, _| match i {
             0..=5 => 0.01 * (i as f64 + 1.0),
             6..=11 => 0.02 * (i as f64 - 8.0),
-            _ => 500.0 * (i as f64 - 14.0),
+            12..=18 => 500.0 * (i as f64 - 14.0),
+            // the coupling ports (F_cab, F_hitch) off: these tests are of the paper's inputs
+            _ => 0.0,
         })
     }
 

@@ -1,20 +1,27 @@
 //! State-space form of eq. 19 and the output table every part of the project reports.
 //!
-//! State `x = [Y; Ẏ]` (22), input `u = [q (6); q̇ (6); Fd (6); Fe (1)]` (19),
+//! State `x = [Y; Ẏ]` (22), input `u = [q (6); q̇ (6); Fd (6); Fe (1); F_cab; F_hitch]` (21),
 //! `ẋ = A x + B u`, outputs `y = C x + D u` (the accelerations feed the inputs through).
+//!
+//! The coupling ports (`F_cab`, `F_hitch` and the motion outputs at the cab and the hitch) are
+//! appended after the paper's inputs and outputs, so every earlier position is unchanged.
 
 use crate::parameters::{ParameterError, Parameters};
 use crate::vehicle::{Matrix11, Row, Vehicle, DOFS, DOF_COUNT, WHEEL_COUNT};
 use nalgebra::{SMatrix, SVector};
 
 pub const STATE_COUNT: usize = 2 * DOF_COUNT;
-pub const INPUT_COUNT: usize = 3 * WHEEL_COUNT + 1;
+pub const INPUT_COUNT: usize = 3 * WHEEL_COUNT + 1 + 2;
 
 /// Offsets of the input groups in `u`.
 pub const ROAD_DISPLACEMENT: usize = 0;
 pub const ROAD_VELOCITY: usize = WHEEL_COUNT;
 pub const MOTOR_FORCE: usize = 2 * WHEEL_COUNT;
 pub const ENGINE_FORCE: usize = 3 * WHEEL_COUNT;
+/// Coupling port: vertical force on the front frame at the cab point, N, positive up.
+pub const CAB_FORCE: usize = 3 * WHEEL_COUNT + 1;
+/// Coupling port: vertical force on the rear frame at the hitch, N, positive up.
+pub const HITCH_FORCE: usize = 3 * WHEEL_COUNT + 2;
 
 pub type State = SVector<f64, STATE_COUNT>;
 pub type Input = SVector<f64, INPUT_COUNT>;
@@ -50,6 +57,20 @@ pub fn input_names() -> Vec<(String, String, &'static str)> {
     out.push((
         "F_engine".into(),
         "vertical engine force at its centre of gravity, positive up".into(),
+        "N",
+    ));
+    out.push((
+        "F_cab".into(),
+        "coupling port: vertical force on the front frame at the cab point (L6, 0), positive up \
+         (a seat or cab suspension pushing back)"
+            .into(),
+        "N",
+    ));
+    out.push((
+        "F_hitch".into(),
+        "coupling port: vertical force on the rear frame at the hitch (-(L2 + L3 + L_hitch), 0), \
+         positive up (an implement pushing back)"
+            .into(),
         "N",
     ));
     out
@@ -149,11 +170,46 @@ pub fn output_table() -> Vec<OutputInfo> {
             Feedthrough,
         );
     }
+    // Coupling ports, appended (every earlier output keeps its position).
+    push(
+        "z_cab".into(),
+        "coupling port: vertical displacement of the cab point from static equilibrium".into(),
+        "m",
+        Displacement,
+    );
+    push(
+        "v_cab".into(),
+        "coupling port: vertical velocity of the cab point".into(),
+        "m/s",
+        Velocity,
+    );
+    push(
+        "z_hitch".into(),
+        "coupling port: vertical displacement of the hitch from static equilibrium".into(),
+        "m",
+        Displacement,
+    );
+    push(
+        "v_hitch".into(),
+        "coupling port: vertical velocity of the hitch".into(),
+        "m/s",
+        Velocity,
+    );
+    push(
+        "a_hitch".into(),
+        "coupling port: vertical acceleration of the hitch".into(),
+        "m/s2",
+        Feedthrough,
+    );
     out
 }
 
+/// Number of outputs of the coupling ports (`z_cab`, `v_cab`, `z_hitch`, `v_hitch`,
+/// `a_hitch`), the last in [`output_table`].
+pub const COUPLING_OUTPUT_COUNT: usize = 5;
+
 /// Number of outputs in [`output_table`].
-pub const OUTPUT_COUNT: usize = 4 + WHEEL_COUNT + 2 + 3 * DOF_COUNT;
+pub const OUTPUT_COUNT: usize = 4 + WHEEL_COUNT + 2 + 3 * DOF_COUNT + COUPLING_OUTPUT_COUNT;
 
 /// The index of an output by name.
 pub fn output_index(name: &str) -> Option<usize> {
@@ -201,6 +257,8 @@ impl StateSpace {
             .fixed_view_mut::<DOF_COUNT, WHEEL_COUNT>(0, MOTOR_FORCE)
             .copy_from(&v.motor_input);
         forcing.set_column(ENGINE_FORCE, &v.engine_input);
+        forcing.set_column(CAB_FORCE, &v.cab_row);
+        forcing.set_column(HITCH_FORCE, &v.hitch_row);
         let mut b = InputMatrix::zeros();
         b.fixed_view_mut::<DOF_COUNT, INPUT_COUNT>(n, 0)
             .copy_from(&(mass_inverse * forcing));
@@ -252,7 +310,21 @@ impl StateSpace {
             unit[j] = 1.0;
             acceleration_of(&unit, &mut c, &mut d, row + j);
         }
-        debug_assert_eq!(row + n, OUTPUT_COUNT);
+        row += n;
+        // Coupling ports: displacement and velocity of the cab, then of the hitch and its
+        // acceleration.
+        for (point, with_acceleration) in [(&v.cab_row, false), (&v.hitch_row, true)] {
+            for j in 0..n {
+                c[(row, j)] = point[j];
+                c[(row + 1, n + j)] = point[j];
+            }
+            row += 2;
+            if with_acceleration {
+                acceleration_of(point, &mut c, &mut d, row);
+                row += 1;
+            }
+        }
+        debug_assert_eq!(row, OUTPUT_COUNT);
         Ok(StateSpace {
             vehicle: v,
             a,
@@ -312,11 +384,53 @@ mod tests {
             + v.road_damping * qd
             + v.motor_input * fd
             + v.engine_input * u[ENGINE_FORCE]
+            + v.cab_row * u[CAB_FORCE]
+            + v.hitch_row * u[HITCH_FORCE]
             - v.damping * vel
             - v.stiffness * pos;
         let lhs = v.mass * acc;
         assert!((lhs - rhs).amax() < 1e-9 * rhs.amax());
-        // The cab's acceleration is its row times Ÿ.
+        // The cab's acceleration is its row times Ÿ; the ports' motions are their rows.
         assert!((y[0] - v.cab_row.dot(&acc)).abs() < 1e-12 * acc.amax());
+        let port = |name: &str| y[output_index(name).unwrap()];
+        assert!((port("a_hitch") - v.hitch_row.dot(&acc)).abs() < 1e-12 * acc.amax());
+        assert_eq!(port("z_cab"), v.cab_row.dot(&pos));
+        assert_eq!(port("v_hitch"), v.hitch_row.dot(&vel));
+    }
+
+    #[test]
+    fn the_coupling_ports_are_appended_and_act_at_their_points() {
+        // Every earlier input and output keeps its position (value references follow them).
+        let names: Vec<String> = input_names().into_iter().map(|n| n.0).collect();
+        assert_eq!(names[ENGINE_FORCE], "F_engine");
+        assert_eq!(names[CAB_FORCE], "F_cab");
+        assert_eq!(names[HITCH_FORCE], "F_hitch");
+        let outputs = output_table();
+        assert_eq!(outputs[0].name, "a_cab");
+        assert_eq!(
+            outputs[OUTPUT_COUNT - COUPLING_OUTPUT_COUNT - 1].name,
+            "theta_e_ddot"
+        );
+        // F_cab is the force on the front frame at (L6, 0): its generalized force is the cab
+        // row (virtual work), so its static response equals that of a unit force there.
+        let p = Parameters::default();
+        let ss = StateSpace::new(&p).unwrap();
+        let v = &ss.vehicle;
+        let m_inv_cab = ss.mass_inverse * v.cab_row;
+        for j in 0..DOF_COUNT {
+            assert_eq!(ss.b[(DOF_COUNT + j, CAB_FORCE)], m_inv_cab[j]);
+        }
+        // The hitch is on the rear frame behind the rear axle, on the centre line.
+        let x_hitch = -(p.L2 + p.L3 + p.L_hitch);
+        assert_eq!(v.hitch_row[0], 1.0);
+        assert_eq!(v.hitch_row[1], -x_hitch);
+        assert_eq!(v.hitch_row[3], 0.0);
+        // a_cab and a_hitch feed both forces through; a force lifts its own point
+        let (cab, hitch) = (
+            output_index("a_cab").unwrap(),
+            output_index("a_hitch").unwrap(),
+        );
+        assert!(ss.d[(cab, CAB_FORCE)] > 0.0 && ss.d[(hitch, HITCH_FORCE)] > 0.0);
+        assert!(ss.d[(cab, HITCH_FORCE)] != 0.0 && ss.d[(hitch, CAB_FORCE)] != 0.0);
     }
 }

@@ -127,9 +127,15 @@ impl<'a> Points<'a> {
         self.front_frame(self.p.L1, y)
     }
 
-    /// The cab point.
+    /// The cab point, (L6, 0) on the front frame: where `F_cab` acts.
     pub fn cab(&self) -> Row {
         self.front_frame(self.p.L6, 0.0)
+    }
+
+    /// The hitch, (-(L2 + L3 + L_hitch), 0) on the rear frame: where `F_hitch` acts.
+    pub fn hitch(&self) -> Row {
+        let p = self.p;
+        self.rear_frame(-(p.L2 + p.L3 + p.L_hitch), 0.0)
     }
 
     /// The engine mounts 5 (front left), 6 (front right), 7 (rear left), 8 (rear right) as
@@ -212,7 +218,10 @@ pub struct Vehicle {
     pub engine_input: Row,
     /// wheel centres' rows, wheel 1..6 in columns 0..5
     pub wheel_rows: WheelMatrix,
+    /// the cab point (coupling port `F_cab`)
     pub cab_row: Row,
+    /// the hitch (coupling port `F_hitch`)
+    pub hitch_row: Row,
     pub suspension_rows: [Row; 2],
     pub rear_frame_row: Row,
 }
@@ -259,6 +268,7 @@ impl Vehicle {
             engine_input: unit(Z_E),
             wheel_rows,
             cab_row: pts.cab(),
+            hitch_row: pts.hitch(),
             suspension_rows: [pts.suspension_top(true), pts.suspension_top(false)],
             rear_frame_row: pts.bogie_pivot(true),
         };

@@ -5,7 +5,7 @@ and the FMU can be checked against a second reading of the same contract:
 
 - the points of the geometry table as rows that map Y (11) to a vertical displacement,
 - M, K, C, Kt, Ct, Ad, Ae assembled from the element list (masses, spring-damper pairs),
-- the state space `x' = A x + B u` (x = [Y; Y'] 22, u = [q 6; q' 6; Fd 6; Fe] 19) and the
+- the state space `x' = A x + B u` (x = [Y; Y'] 22, u = [q 6; q' 6; Fd 6; Fe; F_cab; F_hitch] 21) and the
   outputs of the spec's output table as `y = Cy x + Dy u`,
 - exact solutions: zero- and first-order hold by the augmented-matrix exponential
   (scipy.linalg.expm), sinusoidal forces by the particular solution plus the homogeneous part
@@ -31,15 +31,18 @@ DOF_NAMES = (
 DOF_COUNT = len(DOF_NAMES)
 WHEEL_COUNT = 6
 STATE_COUNT = 2 * DOF_COUNT
-INPUT_COUNT = 3 * WHEEL_COUNT + 1
-# Offsets of the input groups in u.
+INPUT_COUNT = 3 * WHEEL_COUNT + 1 + 2
+# Offsets of the input groups in u; the coupling ports F_cab, F_hitch (MODEL.md, "Coupling
+# ports") come after the paper's 19 inputs.
 ROAD_DISPLACEMENT, ROAD_VELOCITY, MOTOR_FORCE, ENGINE_FORCE = 0, 6, 12, 18
+CAB_FORCE, HITCH_FORCE = 19, 20
 
 INPUT_NAMES = (
     [f"z_road_{i}" for i in range(1, 7)]
     + [f"v_road_{i}" for i in range(1, 7)]
     + [f"F_motor_{i}" for i in range(1, 7)]
     + ["F_engine"]
+    + ["F_cab", "F_hitch"]
 )
 
 # MODEL.md, "Parameters and defaults".
@@ -52,7 +55,7 @@ DEFAULTS = {
     **{f"C{6 + i}": 8e3 for i in range(1, 7)},
     "Ke": 500e3, "Ce": 1.2e3,
     "L1": 2.0, "L2": 1.5, "L3": 1.5, "L4": 2.0, "L5": 2.0, "L6": 1.2,
-    "L8": 0.4, "L9": 1.0, "Lf": 0.7, "Lr": 0.8,
+    "L8": 0.4, "L9": 1.0, "Lf": 0.7, "Lr": 0.8, "L_hitch": 0.8,
     "speed": 30.0 / 3.6,
     "road_grade": 0, "road_seed": 1, "road_n_min": 0.011, "road_n_max": 2.83,
     "block_1_height": 0.0, "block_2_height": 0.0,
@@ -84,6 +87,7 @@ def output_names() -> list[str]:
     names += list(DOF_NAMES)
     names += [f"{d}_dot" for d in DOF_NAMES]
     names += [f"{d}_ddot" for d in DOF_NAMES]
+    names += ["z_cab", "v_cab", "z_hitch", "v_hitch", "a_hitch"]
     return names
 
 
@@ -190,6 +194,8 @@ class ReferenceModel:
             pivot_right + half_l3 * _unit(b2),
         ]
         self.cab = front_frame(p["L6"], 0.0)
+        # The hitch: on the rear frame's centre line, L_hitch behind the rear axle.
+        self.hitch = rear_frame(-(p["L2"] + p["L3"] + p["L_hitch"]), 0.0)
         # Engine mounts 5 (front left), 6 (front right), 7 (rear left), 8 (rear right) as
         # (x, y); each joins the engine point and the front-frame point at the same place.
         x_rear = p["L6"] + p["L8"]
@@ -231,7 +237,9 @@ class ReferenceModel:
         self.Ct = np.column_stack([self.tyre_damping(i) * self.wheel[i - 1] for i in range(1, 7)])
         self.Ad = np.column_stack(self.wheel)
         self.Ae = _unit(8)[:, None]
-        self.forcing = np.hstack([self.Kt, self.Ct, self.Ad, self.Ae])  # 11 x 19
+        # A vertical force at a point does work through the point's row: F_cab, F_hitch.
+        self.Ap = np.column_stack([self.cab, self.hitch])
+        self.forcing = np.hstack([self.Kt, self.Ct, self.Ad, self.Ae, self.Ap])  # 11 x 21
 
     def _state_space(self):
         n = DOF_COUNT
@@ -274,6 +282,14 @@ class ReferenceModel:
             rows_d.append(np.zeros(INPUT_COUNT))
         for j in range(n):
             acceleration(_unit(j))
+        zeros_u = np.zeros(INPUT_COUNT)
+        for point, with_acceleration in ((self.cab, False), (self.hitch, True)):
+            rows_c.append(np.concatenate([point, np.zeros(n)]))
+            rows_d.append(zeros_u)
+            rows_c.append(np.concatenate([np.zeros(n), point]))
+            rows_d.append(zeros_u)
+            if with_acceleration:
+                acceleration(point)
         self.Cy = np.array(rows_c)
         self.Dy = np.array(rows_d)
         self.output_names = output_names()
@@ -300,7 +316,7 @@ class ReferenceModel:
         return np.linalg.solve(self.M, self.forcing @ np.asarray(u, float) - self.C @ yd - self.K @ y)
 
     def outputs(self, x, u) -> np.ndarray:
-        """All outputs for states x (..., 22) and inputs u (..., 19)."""
+        """All outputs for states x (..., 22) and inputs u (..., 21)."""
         return np.asarray(x) @ self.Cy.T + np.asarray(u) @ self.Dy.T
 
     # ---- exact discretisation -------------------------------------------------------------
@@ -326,8 +342,8 @@ class ReferenceModel:
         return e[:ns, :ns], e[:ns, ns:ns + ni], e[:ns, ns + ni:]
 
     def simulate(self, h: float, inputs, slopes=None, x0=None):
-        """Steps of length h from x0 (rest by default). `inputs` (steps, 19): the input at the
-        start of each step; `slopes` (steps, 19) or None: its rate over the step.
+        """Steps of length h from x0 (rest by default). `inputs` (steps, 21): the input at the
+        start of each step; `slopes` (steps, 21) or None: its rate over the step.
 
         Returns (time (steps+1), states (steps+1, 22), outputs (steps+1, n_out)); output 0 uses
         inputs[0], output k+1 the input at the end of step k."""
@@ -355,7 +371,7 @@ class ReferenceModel:
 
     def harmonic_run(self, times, tones, x0=None):
         """Exact response from x0 (rest) to inputs u(t) = sum Im(U e^{j w t}) over `tones`, a list
-        of (w [rad/s], U complex (19,)): the particular solution Im(X e^{jwt}),
+        of (w [rad/s], U complex (21,)): the particular solution Im(X e^{jwt}),
         (jw I - A) X = B U, plus the homogeneous part e^{At} (x0 - x_p(0)), e^{At} by expm at
         each time. Returns (states (len(times), 22), outputs)."""
         times = np.asarray(times, float)
@@ -404,7 +420,7 @@ class ReferenceModel:
     # ---- frequency domain -----------------------------------------------------------------
 
     def frequency_response(self, f_hz: float, U) -> np.ndarray:
-        """Complex amplitudes of all outputs for the complex input amplitude U (19,) at f."""
+        """Complex amplitudes of all outputs for the complex input amplitude U (21,) at f."""
         w = 2 * math.pi * f_hz
         X = np.linalg.solve(1j * w * np.eye(STATE_COUNT) - self.A, self.B @ np.asarray(U, complex))
         return self.Cy @ X + self.Dy @ np.asarray(U, complex)

@@ -5,7 +5,7 @@
   matches the independent scipy solution of `reference_model.py` to 1e-6 of each output
   channel's scale.
 - fmpy's low-level FMU2Slave with fmi2SetRealInputDerivatives (the path simulate_fmu cannot
-  take with 19 inputs) matches the scipy first-order hold to the same 1e-6.
+  take with 21 inputs) matches the scipy first-order hold to the same 1e-6.
 - The built-in grade-D road through fmpy is the documented realisation (road.rs: band layout,
   SplitMix64 phases): the outputs equal the exact steady response to that harmonic sum, at the
   issue's 1/2560 s step and at 1/32 s with the road sub-stepped inside the FMU.
@@ -124,7 +124,7 @@ def road_profile(s):
 
 
 def input_table(m, t):
-    """The structured input array of the 19 FMU inputs at times t (road from the wheels'
+    """The structured input array of the 21 FMU inputs at times t (road from the wheels'
     positions u t - D_i, motors 120 Hz with distinct phases, engine 37.5 Hz)."""
     u = m.p["speed"]
     columns = {}
@@ -137,6 +137,9 @@ def input_table(m, t):
         ramp_on = np.clip((t - 1.0) / 2.0, 0.0, 1.0)  # motor forces ramp in from 1 s to 3 s
         columns[f"F_motor_{i}"] = 4e3 * ramp_on * np.sin(2 * np.pi * 120.0 * t + 0.9 * i)
     columns["F_engine"] = 12e3 * np.sin(2 * np.pi * 37.5 * t + 0.2) * (t > 0.5)
+    # the coupling ports: a seat pushing on the cab, an implement on the hitch
+    columns["F_cab"] = 1.5e3 * np.sin(2 * np.pi * 2.3 * t)
+    columns["F_hitch"] = -2e3 * np.sin(2 * np.pi * 1.1 * t + 0.5) * (t > 1.5)
     table = np.zeros(t.size, dtype=[("time", np.float64)] + [(n, np.float64) for n in ref.INPUT_NAMES])
     table["time"] = t
     for name, values in columns.items():
@@ -170,7 +173,7 @@ def test_input_arrays_match_the_scipy_solution(unzipped):
 
 
 def test_input_derivatives_through_fmu2slave_follow_the_first_order_hold(unzipped):
-    # simulate_fmu cannot use fmi2SetRealInputDerivatives with 19 inputs (FMU.md), so this
+    # simulate_fmu cannot use fmi2SetRealInputDerivatives with 21 inputs (FMU.md), so this
     # drives the FMU with fmpy's low-level FMU2Slave: at each communication point the inputs'
     # values and first derivatives, a continuous piecewise-linear signal (a new slope every
     # 0.1 s). The reference is the exact first-order hold of the same values and slopes.
@@ -178,10 +181,10 @@ def test_input_derivatives_through_fmu2slave_follow_the_first_order_hold(unzippe
     m = ref.ReferenceModel()
     h, steps = 1e-3, 2000
     rng = np.random.default_rng(21)
-    scale = np.array([0.02] * 6 + [0.1] * 6 + [2e3] * 6 + [1e4])
-    slope_blocks = rng.uniform(-1, 1, (steps // 100, 19)) * scale * 5
+    scale = np.array([0.02] * 6 + [0.1] * 6 + [2e3] * 6 + [1e4] + [2e3] * 2)
+    slope_blocks = rng.uniform(-1, 1, (steps // 100, ref.INPUT_COUNT)) * scale * 5
     slopes = np.repeat(slope_blocks, 100, axis=0)
-    starts = rng.uniform(-1, 1, 19) * scale + np.vstack([np.zeros(19), np.cumsum(slopes * h, axis=0)[:-1]])
+    starts = rng.uniform(-1, 1, ref.INPUT_COUNT) * scale + np.vstack([np.zeros(ref.INPUT_COUNT), np.cumsum(slopes * h, axis=0)[:-1]])
     vr = {v.name: v.valueReference for v in description.modelVariables}
     inputs = [vr[n] for n in ref.INPUT_NAMES]
     outputs = [vr[n] for n in m.output_names]
@@ -195,7 +198,7 @@ def test_input_derivatives_through_fmu2slave_follow_the_first_order_hold(unzippe
         fmu.exitInitializationMode()
         for k in range(steps):
             fmu.setReal(inputs, list(starts[k]))
-            fmu.setRealInputDerivatives(inputs, [1] * 19, list(slopes[k]))
+            fmu.setRealInputDerivatives(inputs, [1] * ref.INPUT_COUNT, list(slopes[k]))
             if k == 0:
                 got[0] = fmu.getReal(outputs)
             fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)

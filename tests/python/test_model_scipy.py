@@ -31,12 +31,14 @@ EVALUATION_TOLERANCE = 1e-10
 
 
 def random_input(rng, scale_road=0.02, scale_velocity=0.1, scale_force=2e3):
-    """A 19-input vector with every group non-zero and no symmetry between the sides."""
+    """A 21-input vector with every group non-zero and no symmetry between the sides (the
+    coupling ports F_cab, F_hitch included)."""
     return np.concatenate([
         rng.uniform(-1, 1, 6) * scale_road,
         rng.uniform(-1, 1, 6) * scale_velocity,
         rng.uniform(-1, 1, 6) * scale_force,
         rng.uniform(-1, 1, 1) * 5 * scale_force,
+        rng.uniform(-1, 1, 2) * scale_force,
     ])
 
 
@@ -175,7 +177,7 @@ def test_ramps_follow_the_first_order_hold(simulate_cli):
     u0 = random_input(rng)
     result = simulate_cli({"h": h, "steps": steps, "input": u0.tolist(), "slopes": slopes.tolist()})
     _, states, outputs = cli_arrays(result, m)
-    starts = u0 + np.vstack([np.zeros(19), np.cumsum(slopes * h, axis=0)[:-1]])
+    starts = u0 + np.vstack([np.zeros(ref.INPUT_COUNT), np.cumsum(slopes * h, axis=0)[:-1]])
     _, x_ref, y_ref = m.simulate(h, starts, slopes)
     assert_channels_close(states, x_ref, m.output_names[12:34], TRAJECTORY_TOLERANCE, "states")
     assert_channels_close(outputs, y_ref, m.output_names, TRAJECTORY_TOLERANCE, "outputs")
@@ -186,7 +188,7 @@ def test_one_step_of_two_seconds(simulate_cli, with_slope):
     rng = np.random.default_rng(15)
     m = ref.ReferenceModel()
     u0 = random_input(rng)
-    slope = random_input(rng) * 0.5 if with_slope else np.zeros(19)
+    slope = random_input(rng) * 0.5 if with_slope else np.zeros(ref.INPUT_COUNT)
     document = {"h": 2.0, "steps": 1, "input": u0.tolist()}
     if with_slope:
         document["slopes"] = slope.tolist()

@@ -497,7 +497,7 @@ fn calls() -> Vec<(&'static str, Call, Vec<State>, i32)> {
                 )
             },
             get.clone(),
-            ERROR,
+            OK,
         ),
         (
             "fmi2GetRealOutputDerivatives",
@@ -513,7 +513,7 @@ fn calls() -> Vec<(&'static str, Call, Vec<State>, i32)> {
                 )
             },
             vec![StepComplete, Terminated, Error],
-            ERROR,
+            OK,
         ),
         (
             "fmi2GetStatus",
