@@ -378,103 +378,6 @@ pub fn model_description_xml(table: &VariableTable) -> String {
     x
 }
 
-/// documentation/index.html: what the FMU is and every variable.
-pub fn documentation_html(table: &VariableTable) -> String {
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    writeln!(h, "<title>{MODEL_IDENTIFIER}</title>").unwrap();
-    h.push_str(
-        "<style>body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em}\
-         table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;\
-         text-align:left;vertical-align:top}th{background:#eee}code{font-size:95%}</style>\n",
-    );
-    h.push_str("</head>\n<body>\n");
-    writeln!(h, "<h1>{MODEL_IDENTIFIER}</h1>").unwrap();
-    writeln!(
-        h,
-        "<p>FMI 2.0 co-simulation FMU (agrivib-fmu {}), GUID <code>{}</code>.</p>",
-        env!("CARGO_PKG_VERSION"),
-        escape(&table.guid())
-    )
-    .unwrap();
-    h.push_str(
-        "<p>The 11-degree-of-freedom coupled ride-vibration model of a six-wheel articulated \
-         electric-drive agricultural vehicle: sprung mass (bounce, pitch, front and rear frame \
-         roll), front wheels, balance beams and engine. The model is linear and is stepped \
-         exactly (matrix exponential) at any communication step; the built-in road, engine and \
-         motor sources are switched on by parameters, and the inputs add to them. Inputs vary \
-         linearly over a step when their first derivatives are set \
-         (<code>fmi2SetRealInputDerivatives</code>, order 1). Outputs that are accelerations or \
-         tyre loads depend directly on the inputs.</p>\n",
-    );
-    writeln!(
-        h,
-        "<p>Default experiment: 0 to {} s, communication step {} s. Parameters are fixed: set \
-         them before <code>fmi2ExitInitializationMode</code>, where an invalid set is refused \
-         with a message naming the parameter and its value.</p>",
-        real(DEFAULT_STOP_TIME),
-        real(DEFAULT_STEP_SIZE)
-    )
-    .unwrap();
-    h.push_str(
-        "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th>\
-                <th>causality</th><th>variability</th><th>type</th><th>unit</th>\
-                <th>display unit</th><th>default</th><th>range</th><th>description</th></tr>\n",
-    );
-    for v in &table.variables {
-        let kind = match v.kind {
-            VariableType::Real => "Real",
-            VariableType::Integer => "Integer",
-            VariableType::Boolean => "Boolean",
-            VariableType::Enumeration => "Enumeration (RoadGrade)",
-        };
-        let default = match (v.kind, v.start) {
-            (_, None) => "calculated".to_string(),
-            (VariableType::Boolean, Some(s)) => (s != 0.0).to_string(),
-            (VariableType::Enumeration, Some(s)) => {
-                format!("{} ({})", s as i64, ROAD_GRADES[s as usize])
-            }
-            (VariableType::Integer, Some(s)) => (s as i64).to_string(),
-            (VariableType::Real, Some(s)) => real(s),
-        };
-        let range = match v.source {
-            crate::variables::Source::Parameter(i) => {
-                let info = &PARAMETER_TABLE[i];
-                format!("{} … {}", real(info.min), real(info.max))
-            }
-            _ => String::new(),
-        };
-        writeln!(
-            h,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{kind}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(&v.name),
-            v.value_reference,
-            v.causality.name(),
-            v.causality.variability(),
-            escape(&v.unit),
-            escape(v.display_unit.as_deref().unwrap_or("")),
-            escape(&default),
-            escape(&range),
-            escape(&v.description),
-        )
-        .unwrap();
-    }
-    h.push_str("</table>\n<h2>Road grades</h2>\n<p>");
-    let grades: Vec<String> = ROAD_GRADES
-        .iter()
-        .enumerate()
-        .map(|(i, g)| format!("{i} = {g}"))
-        .collect();
-    h.push_str(&escape(&grades.join(", ")));
-    h.push_str("</p>\n<h2>Log categories</h2>\n<ul>\n");
-    for (name, description) in LOG_CATEGORIES {
-        writeln!(h, "<li><code>{name}</code>: {}</li>", escape(description)).unwrap();
-    }
-    h.push_str("</ul>\n</body>\n</html>\n");
-    h
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -488,7 +391,7 @@ mod tests {
         }
         assert!(xml.contains("<Unit name=\"rpm\">"));
         assert!(xml.contains(&table.guid()));
-        let html = documentation_html(&table);
+        let html = crate::documentation::documentation_html(&table);
         assert!(html.contains("<code>a_cab</code>"));
     }
 

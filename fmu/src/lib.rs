@@ -4,6 +4,7 @@
 //!
 //! - [`variables`]: the one variable table (value references, types, causalities).
 //! - [`description`]: modelDescription.xml and documentation/index.html from that table.
+//! - [`documentation`]: documentation/index.html (usage and every variable).
 //! - [`instance`]: one instance's state machine, values and stepping, in safe Rust.
 //! - [`derivatives`]: exact directional and output derivatives from the linear system.
 //! - [`serialization`]: the serialized FMU state.
@@ -16,6 +17,7 @@
 
 pub mod derivatives;
 pub mod description;
+pub mod documentation;
 mod fmi2;
 pub mod instance;
 pub mod logging;
@@ -31,10 +33,30 @@ pub fn model_description_xml() -> String {
     description::model_description_xml(&variables::VariableTable::new())
 }
 
+/// The modelDescription.xml as packaged: [`model_description_xml`] with
+/// `generationDateAndTime` (an xs:dateTime, `cargo xtask fmu` gives the commit time of the
+/// sources, so that two builds of one commit are the same bytes). The committed copy in
+/// `modelDescription/` is the undated one.
+pub fn model_description_xml_dated(date_and_time: &str) -> String {
+    let xml = model_description_xml();
+    let tool = format!(
+        "generationTool=\"agrivib-fmu {}\"",
+        env!("CARGO_PKG_VERSION")
+    );
+    xml.replacen(
+        &tool,
+        &format!(
+            "{tool} generationDateAndTime=\"{}\"",
+            description::escape(date_and_time)
+        ),
+        1,
+    )
+}
+
 /// documentation/index.html: every variable with its value reference, causality, type, unit,
 /// default and description.
 pub fn documentation_html() -> String {
-    description::documentation_html(&variables::VariableTable::new())
+    documentation::documentation_html(&variables::VariableTable::new())
 }
 
 /// The GUID, the same in the XML and in fmi2Instantiate's check.

@@ -94,8 +94,21 @@ fn the_archive_has_the_fmi_layout_and_the_committed_model_description() {
     let committed =
         std::fs::read_to_string(fmi::workspace().join("modelDescription/modelDescription.xml"))
             .expect("modelDescription/modelDescription.xml");
+    // The packaged copy carries generationDateAndTime (the commit time); the committed one
+    // is the same document undated.
+    let packaged = match u.model_description.find(" generationDateAndTime=\"") {
+        Some(at) => {
+            let end = at + 24 + u.model_description[at + 24..].find('"').unwrap() + 1;
+            format!(
+                "{}{}",
+                &u.model_description[..at],
+                &u.model_description[end..]
+            )
+        }
+        None => u.model_description.clone(),
+    };
     assert_eq!(
-        u.model_description, committed,
+        packaged, committed,
         "the packaged modelDescription.xml is not the committed one: run `cargo xtask fmu`"
     );
     for v in &md().variables {

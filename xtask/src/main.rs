@@ -1,6 +1,9 @@
 //! `cargo xtask <task>`: the project's tasks, so that CI and a newcomer run the same steps.
 //!
-//! - `fmu`: build the FMU and package `target/fmu/AgriVehicle11Dof.fmu`.
+//! - `fmu`: build the FMU's shipped binary (zig against glibc 2.28, remapped paths, stripped)
+//!   and package `target/fmu/AgriVehicle11Dof.fmu`; `--merge OTHER.fmu ...` then adds the
+//!   `binaries/` of FMUs built on other platforms (`merge BASE.fmu OTHER.fmu ...` alone).
+//! - `cross-check`: the FMI cross-check package under `target/cross-check/`.
 //! - `test`: build everything, make `.venv` (numpy, scipy, fmpy, pytest) if missing, run the
 //!   Rust tests and the Python cross-checks; fail if any suite fails or runs no test.
 //! - `bench`: the benchmarks (model stepping, road synthesis, the FMU's C ABI, fmpy, server).
@@ -19,11 +22,17 @@ const FMU_NAME: &str = "AgriVehicle11Dof";
 fn main() -> ExitCode {
     let task = std::env::args().nth(1).unwrap_or_default();
     let result = match task.as_str() {
-        "fmu" => package_fmu().map(|p| println!("wrote {}", p.display())),
+        "fmu" => fmu_task(),
+        "cross-check" => cross_check(),
+        "merge" => merge_task(),
         "test" => test(),
         "bench" => bench(),
         "paper" => paper(),
-        _ => Err("usage: cargo xtask <fmu|test|bench|paper>".to_string()),
+        _ => Err(
+            "usage: cargo xtask <fmu [--merge OTHER.fmu ...]|merge BASE.fmu OTHER.fmu ...|\
+             cross-check|test|bench|paper>"
+                .to_string(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -34,11 +43,16 @@ fn main() -> ExitCode {
     }
 }
 
+/// The workspace: this binary's, or `AGRIVIB_XTASK_ROOT` (the reproducibility test packages
+/// two clones with one xtask binary).
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
+    match std::env::var_os("AGRIVIB_XTASK_ROOT") {
+        Some(r) => PathBuf::from(r),
+        None => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .parent()
+            .unwrap()
+            .to_path_buf(),
+    }
 }
 
 fn cargo() -> Command {
@@ -76,16 +90,131 @@ fn run_captured(mut cmd: Command, what: &str) -> Result<String, String> {
     }
 }
 
-/// Builds the cdylib in release mode and writes the .fmu archive.
-fn package_fmu() -> Result<PathBuf, String> {
-    let mut build = cargo();
-    build.args(["build", "--release", "-p", "agrivib-fmu"]);
-    run(build, "build the FMU library")?;
+/// The oldest glibc the packaged binary may need: RHEL 8 and Ubuntu 20.04 (2.28, 2.31).
+const GLIBC_BASELINE: &str = "2.28";
+/// The Rust target of the linux64 binary.
+const LINUX64_TARGET: &str = "x86_64-unknown-linux-gnu";
+
+/// The commit time of the sources as an xs:dateTime (UTC), for generationDateAndTime: the same
+/// for every clone of one commit. `SOURCE_DATE_EPOCH` wins when set (reproducible-builds.org).
+fn source_date() -> Option<String> {
+    let epoch = match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(e) => e.trim().parse::<i64>().ok()?,
+        Err(_) => {
+            let out = Command::new("git")
+                .args(["log", "-1", "--format=%ct"])
+                .current_dir(root())
+                .output()
+                .ok()?;
+            String::from_utf8_lossy(&out.stdout)
+                .trim()
+                .parse::<i64>()
+                .ok()?
+        }
+    };
+    Some(utc_date_time(epoch))
+}
+
+/// Seconds since 1970 as `YYYY-MM-DDThh:mm:ssZ` (proleptic Gregorian, no leap seconds).
+fn utc_date_time(epoch: i64) -> String {
+    let (days, secs) = (epoch.div_euclid(86_400), epoch.rem_euclid(86_400));
+    // civil_from_days (H. Hinnant)
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
+}
+
+/// The linker wrapper that links with zig (PyPI `ziglang`, in the venv) against the glibc
+/// baseline's symbol versions; rustc's `-lgcc_s` becomes zig's `-lunwind`.
+fn zig_linker(dir: &Path, python: &Path) -> Result<PathBuf, String> {
+    let script = dir.join("zig-cc");
+    let text = format!(
+        "#!/bin/sh\n# written by `cargo xtask fmu`: link with zig against glibc {GLIBC_BASELINE}\n\
+         for a in \"$@\"; do\n  case \"$a\" in\n    -lgcc_s) a=-lunwind ;;\n  esac\n  \
+         set -- \"$@\" \"$a\"\n  shift\ndone\n\
+         exec \"{}\" -m ziglang cc -target x86_64-linux-gnu.{GLIBC_BASELINE} \"$@\"\n",
+        python.display()
+    );
+    fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    if fs::read_to_string(&script).ok().as_deref() != Some(text.as_str()) {
+        fs::write(&script, text).map_err(|e| e.to_string())?;
+        use std::os::unix::fs::PermissionsExt;
+        fs::set_permissions(&script, fs::Permissions::from_mode(0o755))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(script)
+}
+
+/// The FMI platform folder, the binary's extension and cargo's file name for this machine.
+fn platform() -> (&'static str, &'static str, &'static str) {
+    match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("windows", _) => ("win64", "dll", "agrivib_fmu.dll"),
+        ("macos", _) => ("darwin64", "dylib", "libagrivib_fmu.dylib"),
+        ("linux", "aarch64") => ("aarch64-linux", "so", "libagrivib_fmu.so"),
+        _ => ("linux64", "so", "libagrivib_fmu.so"),
+    }
+}
+
+/// Builds the FMU's binary as it is shipped, in its own target folder (`target/fmu-build`, so
+/// that its flags never invalidate the test builds), with the source paths remapped
+/// (`/agrivib`, `/cargo`: no clone's path in the binary), without debug info and stripped. On
+/// linux64 it is linked by zig against glibc 2.28. Returns the library's path.
+fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
     let root = root();
-    let target = std::env::var("CARGO_TARGET_DIR")
+    let target_dir = root.join("target").join("fmu-build");
+    let cargo_home = std::env::var("CARGO_HOME")
         .map(PathBuf::from)
-        .unwrap_or_else(|_| root.join("target"));
-    let library = target.join("release").join("libagrivib_fmu.so");
+        .unwrap_or_else(|_| {
+            PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo")
+        });
+    let rustflags = [
+        format!("--remap-path-prefix={}=/agrivib", root.display()),
+        format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
+    ]
+    .join("\u{1f}");
+    let mut build = cargo();
+    build
+        .args(["build", "--release", "-p", "agrivib-fmu"])
+        .env("CARGO_TARGET_DIR", &target_dir)
+        .env("CARGO_ENCODED_RUSTFLAGS", rustflags)
+        .env("CARGO_PROFILE_RELEASE_DEBUG", "0")
+        .env("CARGO_PROFILE_RELEASE_STRIP", "symbols")
+        .env_remove("RUSTFLAGS");
+    let (folder, _, file) = platform();
+    let release = if folder == "linux64" {
+        let linker = zig_linker(&target_dir, python)?;
+        build
+            .args(["--target", LINUX64_TARGET])
+            .env("CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_LINKER", &linker);
+        target_dir.join(LINUX64_TARGET).join("release")
+    } else {
+        target_dir.join("release")
+    };
+    run(
+        build,
+        "build the FMU library (remapped paths, stripped; linux64: zig, glibc 2.28)",
+    )?;
+    Ok(release.join(file))
+}
+
+/// Builds the shipped binary and writes the .fmu archive (fixed entry order, times and
+/// permissions: the same bytes from every clone of a commit).
+fn package_fmu() -> Result<PathBuf, String> {
+    let python = ensure_venv()?;
+    let library = build_shipped_library(&python)?;
+    let root = root();
     let binary = fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
     let xml = agrivib_fmu::model_description_xml();
     let docs = agrivib_fmu::documentation_html();
@@ -95,32 +224,188 @@ fn package_fmu() -> Result<PathBuf, String> {
         fs::write(&committed, &xml).map_err(|e| e.to_string())?;
         eprintln!("xtask: updated {}", committed.display());
     }
-    let out_dir = target.join("fmu");
+    let packaged_xml = match source_date() {
+        Some(date) => agrivib_fmu::model_description_xml_dated(&date),
+        None => {
+            eprintln!("xtask: no commit time (not a git checkout?): generationDateAndTime omitted");
+            xml
+        }
+    };
+    let out_dir = root.join("target").join("fmu");
     fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
     let path = out_dir.join(format!("{FMU_NAME}.fmu"));
-    let file = fs::File::create(&path).map_err(|e| e.to_string())?;
+    let entries: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".into(), packaged_xml.into_bytes()),
+        (
+            format!("binaries/{}/{FMU_NAME}.{}", platform().0, platform().1),
+            binary,
+        ),
+        ("documentation/index.html".into(), docs.into_bytes()),
+        (
+            "documentation/vehicle.svg".into(),
+            fs::read(root.join("docs").join("fmu-vehicle.svg")).map_err(|e| e.to_string())?,
+        ),
+    ];
+    write_archive(&path, &entries)?;
+    Ok(path)
+}
+
+/// Writes a zip archive of `entries` in their order, deflated, with the zip format's earliest
+/// time (1980-01-01 00:00) and mode 0644 on every entry.
+fn write_archive(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
+    let file = fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    let entries: [(String, &[u8]); 3] = [
-        ("modelDescription.xml".into(), xml.as_bytes()),
-        (format!("binaries/linux64/{FMU_NAME}.so"), &binary),
-        ("documentation/index.html".into(), docs.as_bytes()),
-    ];
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
     for (name, bytes) in entries {
-        zip.start_file(name, options).map_err(|e| e.to_string())?;
+        zip.start_file(name.as_str(), options)
+            .map_err(|e| e.to_string())?;
         zip.write_all(bytes).map_err(|e| e.to_string())?;
     }
     zip.finish().map_err(|e| e.to_string())?;
-    Ok(path)
+    Ok(())
+}
+
+/// Every entry of a zip archive, in its order.
+fn read_archive(path: &Path) -> Result<Vec<(String, Vec<u8>)>, String> {
+    let file = fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).map_err(|e| e.to_string())?;
+        if entry.is_dir() {
+            continue;
+        }
+        let name = entry.name().map_err(|e| e.to_string())?.to_string();
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| e.to_string())?;
+        out.push((name, bytes));
+    }
+    Ok(out)
+}
+
+/// `cargo xtask fmu --merge A.fmu B.fmu ...`: adds the `binaries/<platform>/` of FMUs built
+/// natively elsewhere (win64, darwin64, aarch64-linux) to `target/fmu/AgriVehicle11Dof.fmu`,
+/// after checking that their modelDescription.xml is this one's (generationDateAndTime
+/// aside: each machine stamps its own build). A platform already present is refused unless
+/// its binary is the same bytes.
+fn merge_fmus(base: &Path, others: &[PathBuf]) -> Result<(), String> {
+    let strip_date = |xml: &[u8]| -> String {
+        let text = String::from_utf8_lossy(xml).into_owned();
+        match text.find(" generationDateAndTime=\"") {
+            Some(at) => {
+                let end = text[at + 24..]
+                    .find('"')
+                    .map_or(text.len(), |e| at + 24 + e + 1);
+                format!("{}{}", &text[..at], &text[end..])
+            }
+            None => text,
+        }
+    };
+    let mut entries = read_archive(base)?;
+    let xml_of = |entries: &[(String, Vec<u8>)], what: &Path| {
+        entries
+            .iter()
+            .find(|(n, _)| n == "modelDescription.xml")
+            .map(|(_, b)| strip_date(b))
+            .ok_or_else(|| format!("{}: no modelDescription.xml", what.display()))
+    };
+    let base_xml = xml_of(&entries, base)?;
+    for other in others {
+        let theirs = read_archive(other)?;
+        if xml_of(&theirs, other)? != base_xml {
+            return Err(format!(
+                "{}: its modelDescription.xml differs from {}'s: not the same FMU",
+                other.display(),
+                base.display()
+            ));
+        }
+        for (name, bytes) in theirs {
+            if !name.starts_with("binaries/") {
+                continue;
+            }
+            match entries.iter().find(|(n, _)| *n == name) {
+                Some((_, mine)) if *mine == bytes => {}
+                Some(_) => {
+                    return Err(format!(
+                        "{}: {name} is already in {} with other bytes",
+                        other.display(),
+                        base.display()
+                    ))
+                }
+                None => {
+                    eprintln!("xtask: merged {name} from {}", other.display());
+                    entries.push((name, bytes));
+                }
+            }
+        }
+    }
+    // binaries in a fixed order, so that a merge of the same inputs is the same bytes
+    entries.sort_by(|a, b| {
+        let rank = |n: &str| if n == "modelDescription.xml" { 0 } else { 1 };
+        (rank(&a.0), a.0.as_str()).cmp(&(rank(&b.0), b.0.as_str()))
+    });
+    write_archive(base, &entries)
+}
+
+/// `cargo xtask fmu [--merge OTHER.fmu ...]`.
+fn fmu_task() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(2).collect();
+    let path = package_fmu()?;
+    match args.first().map(String::as_str) {
+        None => {}
+        Some("--merge") if args.len() > 1 => {
+            let others: Vec<PathBuf> = args[1..].iter().map(PathBuf::from).collect();
+            merge_fmus(&path, &others)?;
+        }
+        Some(other) => return Err(format!("unknown argument `{other}` (--merge A.fmu ...)")),
+    }
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// `cargo xtask merge BASE.fmu OTHER.fmu ...`: the merge of `fmu --merge` into an existing
+/// archive, without packaging first (CI's merge job, which has the FMUs already).
+fn merge_task() -> Result<(), String> {
+    let args: Vec<PathBuf> = std::env::args().skip(2).map(PathBuf::from).collect();
+    if args.len() < 2 {
+        return Err("usage: cargo xtask merge BASE.fmu OTHER.fmu ...".into());
+    }
+    merge_fmus(&args[0], &args[1..])?;
+    println!("wrote {}", args[0].display());
+    Ok(())
+}
+
+/// `cargo xtask cross-check`: the FMI cross-check layout under `target/cross-check/`
+/// (`fmus/2.0/cs/linux64/agrivib/<version>/AgriVehicle11Dof/`), written by
+/// `tests/python/cross_check.py` from the packaged FMU and the independent numpy model.
+fn cross_check() -> Result<(), String> {
+    let fmu = package_fmu()?;
+    let python = ensure_venv()?;
+    let out = root().join("target").join("cross-check");
+    let mut make = Command::new(&python);
+    make.arg(root().join("tests/python/cross_check.py"))
+        .arg(&fmu)
+        .arg(&out)
+        .arg(env!("CARGO_PKG_VERSION"))
+        .current_dir(root());
+    run(make, "write the cross-check package")?;
+    println!("wrote {}", out.display());
+    Ok(())
 }
 
 fn venv_python() -> PathBuf {
     root().join(VENV).join("bin").join("python")
 }
 
-/// Makes `.venv` with the pinned requirements unless it already has them.
+/// Makes `.venv` with the pinned requirements unless it already has them
+/// (`AGRIVIB_XTASK_PYTHON` names one to use instead).
 fn ensure_venv() -> Result<PathBuf, String> {
+    if let Some(python) = std::env::var_os("AGRIVIB_XTASK_PYTHON") {
+        return Ok(PathBuf::from(python));
+    }
     let python = venv_python();
     let stamp = root().join(VENV).join("requirements.installed");
     let wanted = fs::read_to_string(root().join(PYTHON_REQUIREMENTS)).map_err(|e| e.to_string())?;
@@ -158,7 +443,9 @@ fn suite_env(cmd: &mut Command, fmu: &Path, python: &Path) {
         )
         .env("AGRIVIB_PYTHON", python)
         .env("AGRIVIB_BIN", target.join("release").join("agrivib"))
-        .env("AGRIVIB_ROOT", root());
+        .env("AGRIVIB_ROOT", root())
+        // fmu_packaging's two-clone build (a few minutes)
+        .env("AGRIVIB_REPRODUCIBLE", "1");
 }
 
 /// Sums the "N passed" of every cargo test result line.
@@ -170,7 +457,37 @@ fn cargo_tests_passed(output: &str) -> usize {
         .sum()
 }
 
+/// Installs the Debian packages the suites use (binutils: `objdump -T` reads the binary's
+/// symbol versions) when a command is missing; CI machines start without them.
+fn ensure_system_tools() -> Result<(), String> {
+    let missing = |tool: &str| {
+        Command::new(tool)
+            .arg("--version")
+            .output()
+            .map_or(true, |o| !o.status.success())
+    };
+    if !missing("objdump") {
+        return Ok(());
+    }
+    let sudo = if std::env::var("USER").as_deref() == Ok("root") || missing("sudo") {
+        vec![]
+    } else {
+        vec!["sudo"]
+    };
+    for args in [
+        vec!["apt-get", "update"],
+        vec!["apt-get", "install", "-y", "binutils"],
+    ] {
+        let all: Vec<&str> = sudo.iter().copied().chain(args).collect();
+        let mut c = Command::new(all[0]);
+        c.args(&all[1..]);
+        run(c, &all.join(" "))?;
+    }
+    Ok(())
+}
+
 fn test() -> Result<(), String> {
+    ensure_system_tools()?;
     let fmu = package_fmu()?;
     let mut build = cargo();
     build.args(["build", "--release", "--workspace", "--all-targets"]);
