@@ -137,9 +137,10 @@ fn utc_date_time(epoch: i64) -> String {
 }
 
 /// The linker wrapper that links with zig (PyPI `ziglang`, in the venv) against the glibc
-/// baseline's symbol versions; rustc's `-lgcc_s` becomes zig's `-lunwind`.
-fn zig_linker(dir: &Path, python: &Path) -> Result<PathBuf, String> {
-    let script = dir.join("zig-cc");
+/// baseline's symbol versions; rustc's `-lgcc_s` becomes zig's `-lunwind`. It lives in the
+/// temporary folder under a name from its text, not in the clone: nothing of the build's
+/// configuration may depend on where the sources are.
+fn zig_linker(python: &Path) -> Result<PathBuf, String> {
     let text = format!(
         "#!/bin/sh\n# written by `cargo xtask fmu`: link with zig against glibc {GLIBC_BASELINE}\n\
          for a in \"$@\"; do\n  case \"$a\" in\n    -lgcc_s) a=-lunwind ;;\n  esac\n  \
@@ -147,12 +148,18 @@ fn zig_linker(dir: &Path, python: &Path) -> Result<PathBuf, String> {
          exec \"{}\" -m ziglang cc -target x86_64-linux-gnu.{GLIBC_BASELINE} \"$@\"\n",
         python.display()
     );
-    fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    // FNV-1a of the text: the same wrapper for the same venv
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let script = std::env::temp_dir().join(format!("agrivib-fmu-zig-cc-{hash:016x}"));
     if fs::read_to_string(&script).ok().as_deref() != Some(text.as_str()) {
-        fs::write(&script, text).map_err(|e| e.to_string())?;
+        let partial = script.with_extension(format!("{}.tmp", std::process::id()));
+        fs::write(&partial, text).map_err(|e| e.to_string())?;
         use std::os::unix::fs::PermissionsExt;
-        fs::set_permissions(&script, fs::Permissions::from_mode(0o755))
+        fs::set_permissions(&partial, fs::Permissions::from_mode(0o755))
             .map_err(|e| e.to_string())?;
+        fs::rename(&partial, &script).map_err(|e| e.to_string())?;
     }
     Ok(script)
 }
@@ -168,9 +175,13 @@ fn platform() -> (&'static str, &'static str, &'static str) {
 }
 
 /// Builds the FMU's binary as it is shipped, in its own target folder (`target/fmu-build`, so
-/// that its flags never invalidate the test builds), with the source paths remapped
-/// (`/agrivib`, `/cargo`: no clone's path in the binary), without debug info and stripped. On
+/// that its flags never invalidate the test builds), without debug info and stripped. On
 /// linux64 it is linked by zig against glibc 2.28. Returns the library's path.
+///
+/// No path of the clone may reach the binary or the build's flags: cargo hands rustc the
+/// workspace's sources by relative path, the registry's sources are remapped to `/cargo`, and
+/// the flags name no clone path (a flag that did, such as a remap of the clone's root, would
+/// change every crate's `-C metadata` and with it the code's layout from clone to clone).
 fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
     let root = root();
     let target_dir = root.join("target").join("fmu-build");
@@ -179,11 +190,7 @@ fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
         .unwrap_or_else(|_| {
             PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo")
         });
-    let rustflags = [
-        format!("--remap-path-prefix={}=/agrivib", root.display()),
-        format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
-    ]
-    .join("\u{1f}");
+    let rustflags = format!("--remap-path-prefix={}=/cargo", cargo_home.display());
     let mut build = cargo();
     build
         .args(["build", "--release", "-p", "agrivib-fmu"])
@@ -194,7 +201,7 @@ fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
         .env_remove("RUSTFLAGS");
     let (folder, _, file) = platform();
     let release = if folder == "linux64" {
-        let linker = zig_linker(&target_dir, python)?;
+        let linker = zig_linker(python)?;
         build
             .args(["--target", LINUX64_TARGET])
             .env("CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_LINKER", &linker);
