@@ -156,9 +156,13 @@ fn zig_linker(python: &Path) -> Result<PathBuf, String> {
     if fs::read_to_string(&script).ok().as_deref() != Some(text.as_str()) {
         let partial = script.with_extension(format!("{}.tmp", std::process::id()));
         fs::write(&partial, text).map_err(|e| e.to_string())?;
-        use std::os::unix::fs::PermissionsExt;
-        fs::set_permissions(&partial, fs::Permissions::from_mode(0o755))
-            .map_err(|e| e.to_string())?;
+        // only linux64 builds link with zig; the wrapper is a shell script there
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            fs::set_permissions(&partial, fs::Permissions::from_mode(0o755))
+                .map_err(|e| e.to_string())?;
+        }
         fs::rename(&partial, &script).map_err(|e| e.to_string())?;
     }
     Ok(script)
