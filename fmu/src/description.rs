@@ -128,14 +128,18 @@ fn start_attribute(v: &Variable) -> String {
     }
 }
 
-/// min/max of Integer parameters from their rule, so that importers can check entries early.
-fn integer_bounds(v: &Variable) -> String {
+/// min/max of a Real or Integer parameter: its range in the model's parameter table, so that
+/// importers can check entries early (the FMU enforces the same range at every set).
+fn bounds(v: &Variable) -> String {
     let crate::variables::Source::Parameter(i) = v.source else {
         return String::new();
     };
-    match PARAMETER_TABLE[i].rule {
-        Rule::Count => " min=\"1\"".into(),
-        Rule::Seed => " min=\"0\" max=\"2147483647\"".into(),
+    let info = &PARAMETER_TABLE[i];
+    match v.kind {
+        VariableType::Real => format!(" min=\"{}\" max=\"{}\"", real(info.min), real(info.max)),
+        VariableType::Integer => {
+            format!(" min=\"{}\" max=\"{}\"", info.min as i64, info.max as i64)
+        }
         _ => String::new(),
     }
 }
@@ -151,9 +155,9 @@ fn type_element(v: &Variable) -> String {
             if let Some(d) = &v.display_unit {
                 write!(attrs, " displayUnit=\"{}\"", escape(d)).unwrap();
             }
-            format!("<Real{attrs}{start}/>")
+            format!("<Real{attrs}{}{start}/>", bounds(v))
         }
-        VariableType::Integer => format!("<Integer{}{start}/>", integer_bounds(v)),
+        VariableType::Integer => format!("<Integer{}{start}/>", bounds(v)),
         VariableType::Boolean => format!("<Boolean{start}/>"),
         VariableType::Enumeration => {
             format!("<Enumeration declaredType=\"RoadGrade\"{start}/>")
@@ -214,10 +218,11 @@ pub fn model_description_xml(table: &VariableTable) -> String {
         x,
         "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
          canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" \
-         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+         maxOutputDerivativeOrder=\"{}\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
          canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
-         providesDirectionalDerivative=\"false\"/>"
+         providesDirectionalDerivative=\"true\"/>",
+        crate::derivatives::MAX_OUTPUT_DERIVATIVE_ORDER
     )
     .unwrap();
 
@@ -373,95 +378,6 @@ pub fn model_description_xml(table: &VariableTable) -> String {
     x
 }
 
-/// documentation/index.html: what the FMU is and every variable.
-pub fn documentation_html(table: &VariableTable) -> String {
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    writeln!(h, "<title>{MODEL_IDENTIFIER}</title>").unwrap();
-    h.push_str(
-        "<style>body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em}\
-         table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;\
-         text-align:left;vertical-align:top}th{background:#eee}code{font-size:95%}</style>\n",
-    );
-    h.push_str("</head>\n<body>\n");
-    writeln!(h, "<h1>{MODEL_IDENTIFIER}</h1>").unwrap();
-    writeln!(
-        h,
-        "<p>FMI 2.0 co-simulation FMU (agrivib-fmu {}), GUID <code>{}</code>.</p>",
-        env!("CARGO_PKG_VERSION"),
-        escape(&table.guid())
-    )
-    .unwrap();
-    h.push_str(
-        "<p>The 11-degree-of-freedom coupled ride-vibration model of a six-wheel articulated \
-         electric-drive agricultural vehicle: sprung mass (bounce, pitch, front and rear frame \
-         roll), front wheels, balance beams and engine. The model is linear and is stepped \
-         exactly (matrix exponential) at any communication step; the built-in road, engine and \
-         motor sources are switched on by parameters, and the inputs add to them. Inputs vary \
-         linearly over a step when their first derivatives are set \
-         (<code>fmi2SetRealInputDerivatives</code>, order 1). Outputs that are accelerations or \
-         tyre loads depend directly on the inputs.</p>\n",
-    );
-    writeln!(
-        h,
-        "<p>Default experiment: 0 to {} s, communication step {} s. Parameters are fixed: set \
-         them before <code>fmi2ExitInitializationMode</code>, where an invalid set is refused \
-         with a message naming the parameter and its value.</p>",
-        real(DEFAULT_STOP_TIME),
-        real(DEFAULT_STEP_SIZE)
-    )
-    .unwrap();
-    h.push_str(
-        "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th>\
-                <th>causality</th><th>variability</th><th>type</th><th>unit</th>\
-                <th>display unit</th><th>default</th><th>description</th></tr>\n",
-    );
-    for v in &table.variables {
-        let kind = match v.kind {
-            VariableType::Real => "Real",
-            VariableType::Integer => "Integer",
-            VariableType::Boolean => "Boolean",
-            VariableType::Enumeration => "Enumeration (RoadGrade)",
-        };
-        let default = match (v.kind, v.start) {
-            (_, None) => "calculated".to_string(),
-            (VariableType::Boolean, Some(s)) => (s != 0.0).to_string(),
-            (VariableType::Enumeration, Some(s)) => {
-                format!("{} ({})", s as i64, ROAD_GRADES[s as usize])
-            }
-            (VariableType::Integer, Some(s)) => (s as i64).to_string(),
-            (VariableType::Real, Some(s)) => real(s),
-        };
-        writeln!(
-            h,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{kind}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(&v.name),
-            v.value_reference,
-            v.causality.name(),
-            v.causality.variability(),
-            escape(&v.unit),
-            escape(v.display_unit.as_deref().unwrap_or("")),
-            escape(&default),
-            escape(&v.description),
-        )
-        .unwrap();
-    }
-    h.push_str("</table>\n<h2>Road grades</h2>\n<p>");
-    let grades: Vec<String> = ROAD_GRADES
-        .iter()
-        .enumerate()
-        .map(|(i, g)| format!("{i} = {g}"))
-        .collect();
-    h.push_str(&escape(&grades.join(", ")));
-    h.push_str("</p>\n<h2>Log categories</h2>\n<ul>\n");
-    for (name, description) in LOG_CATEGORIES {
-        writeln!(h, "<li><code>{name}</code>: {}</li>", escape(description)).unwrap();
-    }
-    h.push_str("</ul>\n</body>\n</html>\n");
-    h
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -475,7 +391,7 @@ mod tests {
         }
         assert!(xml.contains("<Unit name=\"rpm\">"));
         assert!(xml.contains(&table.guid()));
-        let html = documentation_html(&table);
+        let html = crate::documentation::documentation_html(&table);
         assert!(html.contains("<code>a_cab</code>"));
     }
 

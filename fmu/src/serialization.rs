@@ -13,7 +13,7 @@
 //!
 //! Payload: mode (u8), flags (u8: bit 0 stop time defined, bit 1 running), start time (f64),
 //! stop time (f64), parameter count (u32) and the parameters (f64 each, in `PARAMETER_TABLE`
-//! order), the 19 inputs and the 19 input slopes (f64), then, when running, the simulated
+//! order), the 21 inputs and the 21 input slopes (f64), then, when running, the simulated
 //! time (f64) and the 22 states (f64). The model is rebuilt from the parameters on the way
 //! back (the assembly is deterministic, so the numbers are the same bit for bit).
 
@@ -24,7 +24,7 @@ use agrivib_model::{Parameters, PARAMETER_TABLE};
 
 pub const MAGIC: &[u8; 8] = b"AGV11DOF";
 /// Bumped whenever the layout changes; an older or newer buffer is refused.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 const CHECKSUM_LEN: usize = 8;
 
@@ -86,6 +86,20 @@ pub fn encode(data: &InstanceData, guid: &str) -> Vec<u8> {
     out.extend_from_slice(&checksum.to_le_bytes());
     out
 }
+
+/// The total length a buffer's header declares (`None` when `header` is shorter than a
+/// header or does not start with the magic bytes): checked against the caller's size before
+/// the whole buffer is read.
+pub fn declared_length(header: &[u8]) -> Option<u64> {
+    if header.len() < HEADER_LEN || &header[..8] != MAGIC {
+        return None;
+    }
+    let length = u64::from_le_bytes(header[20..28].try_into().ok()?);
+    length.checked_add((HEADER_LEN + CHECKSUM_LEN) as u64)
+}
+
+/// Bytes of the header ([`declared_length`] reads them).
+pub const HEADER_BYTES: usize = HEADER_LEN;
 
 /// Decodes and checks a buffer; the error says what is wrong with it.
 pub fn decode(bytes: &[u8], guid: &str) -> Result<Decoded, String> {
@@ -184,6 +198,11 @@ pub fn decode(bytes: &[u8], guid: &str) -> Result<Decoded, String> {
     if !all_finite {
         return Err("serialized state holds a non-finite number".into());
     }
+    // Each parameter's own rule and range, as a set would check it (the rules between
+    // parameters are checked when the model is rebuilt, for a running state).
+    parameters
+        .validate_each()
+        .map_err(|e| format!("serialized state holds an invalid parameter: {e}"))?;
     let data = InstanceData {
         mode,
         parameters,
@@ -248,6 +267,14 @@ mod tests {
         assert_eq!(back.data.stop_time, Some(4.0));
         assert_eq!(back.data.parameters.K1, 123.0);
         assert!(back.run.is_none());
+        assert_eq!(declared_length(&bytes), Some(bytes.len() as u64));
+        // a NaN or out-of-range parameter in an otherwise well-formed buffer
+        for bad in [f64::NAN, 5e-324, -1.0] {
+            let mut d = InstanceData::new();
+            d.parameters.M0 = bad;
+            let e = decode(&encode(&d, "g"), "g").unwrap_err();
+            assert!(e.contains("`M0`"), "{e}");
+        }
         assert!(decode(&bytes, "other").unwrap_err().contains("GUID"));
         for n in 0..bytes.len() {
             assert!(decode(&bytes[..n], "g").is_err(), "truncated to {n}");

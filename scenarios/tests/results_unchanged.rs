@@ -65,9 +65,48 @@ fn compare(path: &str, before: &Value, now: &Value, scale: Option<f64>) -> Resul
                 Err(format!("{path}: {x} became {y}"))
             }
         }
+        (Value::String(a), Value::String(b)) if path.ends_with(".csv") => compare_csv(path, a, b),
         (a, b) if a == b => Ok(()),
         (a, b) => Err(format!("{path}: {a} became {b}")),
     }
+}
+
+/// A CSV time series: the same header, and every cell within the tolerance of its column's
+/// largest magnitude.
+fn compare_csv(path: &str, before: &str, now: &str) -> Result<(), String> {
+    let table = |text: &str| -> (String, Vec<Vec<f64>>) {
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("").to_string();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|c| c.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        (header, rows)
+    };
+    let ((ha, a), (hb, b)) = (table(before), table(now));
+    if ha != hb || a.len() != b.len() {
+        return Err(format!(
+            "{path}: header {ha:?} / {} rows became {hb:?} / {} rows",
+            a.len(),
+            b.len()
+        ));
+    }
+    let columns = a.first().map_or(0, Vec::len);
+    for c in 0..columns {
+        let largest = a.iter().fold(0.0f64, |m, r| m.max(r[c].abs()));
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            if !((x[c] - y[c]).abs() <= TOLERANCE * largest) {
+                return Err(format!(
+                    "{path}: row {i}, column {c}: {} became {}",
+                    x[c], y[c]
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check(name: &str, request: Value) {
