@@ -26,8 +26,8 @@ use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
 use crate::series::time_series;
 use agrivib_model::analysis::{
-    band_power, comfort, comfort_reaction, crest_factor, max_abs, psd_peaks, rms, welch_psd,
-    wk_weighting, Psd, WelchSettings,
+    band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
+    welch_psd_many_until, wk_weighting, Psd, WelchSettings,
 };
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
 use agrivib_model::road::{grade_gq_n0, road_psd};
@@ -167,17 +167,13 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
             let simulate_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let skip = s.settle_samples();
+            let records: Vec<&[f64]> = histories.values.iter().map(|h| &h[skip..]).collect();
             let table = output_table();
-            let mut results = BTreeMap::new();
-            for (n, (name, history)) in s.outputs.iter().zip(&histories.values).enumerate() {
-                let unit = table[channels[n]].unit;
-                results.insert(name.clone(), analyse_history(s, &history[skip..], unit)?);
-                let done = SIMULATE_SHARE
-                    + (1.0 - SIMULATE_SHARE) * (n + 1) as f64 / channels.len() as f64;
-                if !progress(done) {
-                    return Err(RunError::Cancelled);
-                }
-            }
+            let units: Vec<&str> = channels.iter().map(|&c| table[c].unit).collect();
+            let analysed = analyse_records(s, &records, &units, &mut |f| {
+                progress(SIMULATE_SHARE + (1.0 - SIMULATE_SHARE) * f)
+            })?;
+            let results = s.outputs.iter().cloned().zip(analysed).collect();
             let series = s
                 .time_series
                 .as_ref()
@@ -232,8 +228,21 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
     })
 }
 
-/// The statistics, comfort measures, PSD and peaks of one history after the settle time.
-fn analyse_history(s: &Scenario, x: &[f64], unit: &str) -> Result<ChannelResult, RunError> {
+/// The statistics, comfort measures, PSD and peaks of each history after the settle time
+/// (`records`, with their `units`), in their order. The PSDs are estimated two records to a
+/// transform (`welch_psd_many`) and the acceleration channels weighted two to a transform
+/// (`comfort_many`), with the plans and Wk weights the process shares. `progress(fraction of
+/// the analysis)` is asked after every ~65 536 points of transform and between the channels'
+/// statistics; a `false` cancels.
+fn analyse_records(
+    s: &Scenario,
+    records: &[&[f64]],
+    units: &[&str],
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<Vec<ChannelResult>, RunError> {
+    // Shares of the analysis: Welch, the Wk weighting, the statistics.
+    const WELCH: f64 = 0.2;
+    const WEIGHTING: f64 = 0.7;
     let fs = s.sample_rate_hz;
     let segment_length = s.segment_length();
     let overlap = segment_length / 2;
@@ -242,33 +251,58 @@ fn analyse_history(s: &Scenario, x: &[f64], unit: &str) -> Result<ChannelResult,
         segment_length,
         overlap,
     };
-    let psd = welch_psd(x, settings).map_err(failed)?;
-    let segments = (x.len() - segment_length) / (segment_length - overlap) + 1;
-    let psd_settings = PsdSettings::Welch {
-        window: "hann".into(),
-        sample_rate_hz: fs,
-        segment_length,
-        overlap,
-        segments,
-        covered_samples: (segments - 1) * (segment_length - overlap) + segment_length,
-        resolution_hz: psd.resolution_hz(),
-        max_frequency_hz: s.max_frequency_hz(),
-    };
-    let c = is_acceleration(unit).then(|| comfort(x, fs));
-    Ok(ChannelResult {
-        unit: unit.to_string(),
-        rms: rms(x),
-        max_abs: finite(max_abs(x)),
-        crest_factor: finite(crest_factor(x)),
-        weighted_rms: c.as_ref().and_then(|c| finite(c.weighted_rms)),
-        vdv: c.as_ref().and_then(|c| finite(c.vdv)),
-        mtvv: c.as_ref().and_then(|c| finite(c.mtvv)),
-        comfort: c.as_ref().map(|c| c.reaction.to_string()),
-        ride_band: ride_band(&psd, 0.0, s.kind != Kind::BlockTest),
-        psd: reported_psd(&psd, s.max_frequency_hz(), psd_settings),
-        peaks: peaks(&psd),
-        tones: None,
+    let psds = welch_psd_many_until(records, settings, &mut |f| progress(WELCH * f))
+        .map_err(failed)?
+        .ok_or(RunError::Cancelled)?;
+    let accelerations: Vec<&[f64]> = records
+        .iter()
+        .zip(units)
+        .filter(|(_, unit)| is_acceleration(unit))
+        .map(|(x, _)| *x)
+        .collect();
+    let mut comforts = comfort_many_until(&accelerations, fs, &mut |f| {
+        progress(WELCH + WEIGHTING * f)
     })
+    .ok_or(RunError::Cancelled)?
+    .into_iter();
+    let mut results = Vec::with_capacity(records.len());
+    for (n, ((x, unit), psd)) in records.iter().zip(units).zip(psds).enumerate() {
+        let segments = (x.len() - segment_length) / (segment_length - overlap) + 1;
+        let psd_settings = PsdSettings::Welch {
+            window: "hann".into(),
+            sample_rate_hz: fs,
+            segment_length,
+            overlap,
+            segments,
+            covered_samples: (segments - 1) * (segment_length - overlap) + segment_length,
+            resolution_hz: psd.resolution_hz(),
+            max_frequency_hz: s.max_frequency_hz(),
+        };
+        let c = if is_acceleration(unit) {
+            comforts.next()
+        } else {
+            None
+        };
+        results.push(ChannelResult {
+            unit: unit.to_string(),
+            rms: rms(x),
+            max_abs: finite(max_abs(x)),
+            crest_factor: finite(crest_factor(x)),
+            weighted_rms: c.as_ref().and_then(|c| finite(c.weighted_rms)),
+            vdv: c.as_ref().and_then(|c| finite(c.vdv)),
+            mtvv: c.as_ref().and_then(|c| finite(c.mtvv)),
+            comfort: c.as_ref().map(|c| c.reaction.to_string()),
+            ride_band: ride_band(&psd, 0.0, s.kind != Kind::BlockTest),
+            psd: reported_psd(&psd, s.max_frequency_hz(), psd_settings),
+            peaks: peaks(&psd),
+            tones: None,
+        });
+        let statistics = (n + 1) as f64 / records.len() as f64;
+        if !progress(WELCH + WEIGHTING + (1.0 - WELCH - WEIGHTING) * statistics) {
+            return Err(RunError::Cancelled);
+        }
+    }
+    Ok(results)
 }
 
 /// The spectral method: exact road-response PSD on the Welch grid, plus the tones.

@@ -218,6 +218,18 @@ impl Weigher {
     /// and transforms back in the buffer; returns the two records' scales. Their weighted
     /// samples are then `buffer[i].re / len * scale_a` and `-buffer[i].im / len * scale_b`.
     fn transform(&mut self, a: &[f64], b: Option<&[f64]>) -> (f64, f64) {
+        self.transform_until(a, b, &mut || true)
+            .expect("a progress that never stops")
+    }
+
+    /// `transform`, asking `go_on()` between the forward and the inverse transform (`None`
+    /// when it says no).
+    fn transform_until(
+        &mut self,
+        a: &[f64],
+        b: Option<&[f64]>,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<(f64, f64)> {
         let (n, len) = (self.n, self.len);
         debug_assert!(a.len() == n && b.is_none_or(|b| b.len() == n));
         // Powers of two: exact, so a record alone weighs the same as unscaled.
@@ -236,6 +248,9 @@ impl Weigher {
         }
         buffer.resize(len, Complex64::new(0.0, 0.0));
         self.fft.process_with_scratch(buffer, &mut self.scratch);
+        if !go_on() {
+            return None;
+        }
         let (low, high) = buffer.split_at_mut(len / 2 + 1);
         // The weighted spectrum, conjugated for the inverse by a forward transform.
         for (z, w) in low.iter_mut().zip(self.weights.iter()) {
@@ -246,7 +261,7 @@ impl Weigher {
             *z = (*z * w.conj()).conj();
         }
         self.fft.process_with_scratch(buffer, &mut self.scratch);
-        (scale_a, scale_b)
+        Some((scale_a, scale_b))
     }
 
     /// The weighted samples of the first (`second` false) or second record of the pair last
@@ -280,10 +295,22 @@ impl Weigher {
         b: Option<&[f64]>,
         sample_rate_hz: f64,
     ) -> (Comfort, Option<Comfort>) {
-        let (scale_a, scale_b) = self.transform(a, b);
+        self.pair_measures_until(a, b, sample_rate_hz, &mut || true)
+            .expect("a progress that never stops")
+    }
+
+    /// `pair_measures`, asking `go_on()` between the two transforms (`None` when it says no).
+    fn pair_measures_until(
+        &mut self,
+        a: &[f64],
+        b: Option<&[f64]>,
+        sample_rate_hz: f64,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<(Comfort, Option<Comfort>)> {
+        let (scale_a, scale_b) = self.transform_until(a, b, go_on)?;
         let of =
             |second: bool, scale: f64| measures_of(|| self.weighted(second, scale), sample_rate_hz);
-        (of(false, scale_a), b.map(|_| of(true, scale_b)))
+        Some((of(false, scale_a), b.map(|_| of(true, scale_b))))
     }
 }
 
@@ -364,9 +391,29 @@ pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
     if let Err(e) = check_sample_rate(sample_rate_hz) {
         panic!("comfort_many: {e}");
     }
+    comfort_many_until(records, sample_rate_hz, &mut |_| true).expect("a progress that never stops")
+}
+
+/// [`comfort_many`] that can be stopped: `progress(fraction done)` is called after every
+/// transform (two a pair of records: forward, then back) and a `false` stops the work
+/// (`None`). What cannot be cut is one transform of the padded length
+/// ([`wk_padded_length`]). The measures are those of `comfort_many`, bit for bit.
+///
+/// # Panics
+/// If `sample_rate_hz` is not a finite number > 0 (check with `check_sample_rate`).
+pub fn comfort_many_until(
+    records: &[&[f64]],
+    sample_rate_hz: f64,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Option<Vec<Comfort>> {
+    if let Err(e) = check_sample_rate(sample_rate_hz) {
+        panic!("comfort_many_until: {e}");
+    }
     let mut out: Vec<Option<Comfort>> = vec![None; records.len()];
     let mut weighers = Vec::new();
-    for (a, b) in pairs_of_equal_length(records) {
+    let pairs = pairs_of_equal_length(records);
+    let transforms = 2 * pairs.len();
+    for (done_pairs, (a, b)) in pairs.into_iter().enumerate() {
         if records[a].is_empty() {
             out[a] = Some(measures_of(std::iter::empty, sample_rate_hz));
             if let Some(b) = b {
@@ -374,14 +421,24 @@ pub fn comfort_many(records: &[&[f64]], sample_rate_hz: f64) -> Vec<Comfort> {
             }
             continue;
         }
+        let done = 2 * done_pairs;
+        let mut go_on = || progress((done + 1) as f64 / transforms as f64);
         let (first, second) = Weigher::for_length(&mut weighers, records[a].len(), sample_rate_hz)
-            .pair_measures(records[a], b.map(|b| records[b]), sample_rate_hz);
+            .pair_measures_until(
+                records[a],
+                b.map(|b| records[b]),
+                sample_rate_hz,
+                &mut go_on,
+            )?;
         out[a] = Some(first);
         if let (Some(b), Some(second)) = (b, second) {
             out[b] = Some(second);
         }
+        if !progress((done + 2) as f64 / transforms as f64) {
+            return None;
+        }
     }
-    out.into_iter().flatten().collect()
+    Some(out.into_iter().flatten().collect())
 }
 
 /// The comfort measures of the weighted samples `weighted()` yields (each call a fresh pass

@@ -177,6 +177,24 @@ pub fn welch_psd_many(
     records: &[&[f64]],
     settings: WelchSettings,
 ) -> Result<Vec<Psd>, AnalysisError> {
+    let estimates = welch_psd_many_until(records, settings, &mut |_| true)?;
+    Ok(estimates.expect("a progress that never stops"))
+}
+
+/// Points of transform between two calls of an analysis's `progress` (about 1 ms of FFT on
+/// the machines this was measured on): often enough for a cancellation to land within a few
+/// ms, seldom enough that the call costs nothing beside the transforms.
+pub const PROGRESS_EVERY_POINTS: usize = 1 << 16;
+
+/// [`welch_psd_many`] that can be stopped: `progress(fraction done)` is called after every
+/// [`PROGRESS_EVERY_POINTS`] points of transform (and after the last segment), and a `false`
+/// stops the estimate (`Ok(None)`). The densities are those of `welch_psd_many`, bit for
+/// bit: the calls change no arithmetic.
+pub fn welch_psd_many_until(
+    records: &[&[f64]],
+    settings: WelchSettings,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<Option<Vec<Psd>>, AnalysisError> {
     settings.check()?;
     let n = settings.segment_length;
     for x in records {
@@ -199,6 +217,12 @@ pub fn welch_psd_many(
         .collect();
     let mut buffer = vec![Complex64::new(0.0, 0.0); n];
     let mut out = Vec::with_capacity(records.len());
+    let transforms: usize = records
+        .chunks(2)
+        .map(|pair| pair.iter().map(|x| (x.len() - settings.overlap) / step).max())
+        .map(|s| s.unwrap_or(0))
+        .sum();
+    let (mut done, mut points_since_call) = (0usize, 0usize);
     for pair in records.chunks(2) {
         let segments: Vec<usize> = pair
             .iter()
@@ -233,6 +257,14 @@ pub fn welch_psd_many(
                     sums[1][k] += (z - mirror).norm_sqr() * 0.25;
                 }
             }
+            done += 1;
+            points_since_call += n;
+            if points_since_call >= PROGRESS_EVERY_POINTS {
+                points_since_call = 0;
+                if !progress(done as f64 / transforms as f64) {
+                    return Ok(None);
+                }
+            }
         }
         for (c, sum) in sums.into_iter().enumerate() {
             let scale = scales[c] * scales[c]
@@ -252,7 +284,10 @@ pub fn welch_psd_many(
             });
         }
     }
-    Ok(out)
+    if !progress(1.0) {
+        return Ok(None);
+    }
+    Ok(Some(out))
 }
 
 /// The power of two nearest above the largest magnitude of `x` (1 for a record of zeros).
