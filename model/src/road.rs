@@ -88,6 +88,7 @@
 
 use std::f64::consts::{PI, TAU};
 use std::fmt;
+use std::sync::Arc;
 
 use num_complex::Complex;
 use rustfft::FftPlanner;
@@ -408,11 +409,65 @@ impl Block {
     }
 }
 
+/// What decides a random profile's grids: the grade code, the seed and the band (1/m), as
+/// [`RandomRoad::new`] takes them. Not the speed, nor the axles: the grids are in road
+/// coordinates, and the wheels read them at `u t - D_i`. Equal keys (bit for bit) give the
+/// same profile bit for bit, so a profile built once can serve every later run with the key
+/// ([`Road::with_random`]).
+#[derive(Debug, Clone, Copy)]
+pub struct RoadProfileKey {
+    pub grade_code: f64,
+    pub seed: u64,
+    pub n_min: f64,
+    pub n_max: f64,
+}
+
+impl RoadProfileKey {
+    /// The key of a parameter set's random profile, `None` for grade none.
+    pub fn of(p: &Parameters) -> Option<RoadProfileKey> {
+        (p.road_grade != 0.0).then_some(RoadProfileKey {
+            grade_code: p.road_grade,
+            seed: p.road_seed as u64,
+            n_min: p.road_n_min,
+            n_max: p.road_n_max,
+        })
+    }
+
+    /// The profile of the key, built afresh (four FFTs of [`ROAD_GRID_POINTS`], 16 MB).
+    pub fn build(&self) -> RandomRoad {
+        RandomRoad::new(self.grade_code, self.seed, self.n_min, self.n_max)
+    }
+
+    fn bits(&self) -> (u64, u64, u64, u64) {
+        (
+            self.grade_code.to_bits(),
+            self.seed,
+            self.n_min.to_bits(),
+            self.n_max.to_bits(),
+        )
+    }
+}
+
+impl PartialEq for RoadProfileKey {
+    fn eq(&self, other: &Self) -> bool {
+        self.bits() == other.bits()
+    }
+}
+
+impl Eq for RoadProfileKey {}
+
+impl std::hash::Hash for RoadProfileKey {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.bits().hash(state);
+    }
+}
+
 /// Everything the wheels roll on: the random profile, the blocks, the speed and the axles.
 #[derive(Debug, Clone)]
 pub struct Road {
-    /// The random profile (`None` for grade none).
-    pub random: Option<RandomRoad>,
+    /// The random profile (`None` for grade none), shared: read only, and the same for every
+    /// road of its [`RoadProfileKey`].
+    pub random: Option<Arc<RandomRoad>>,
     /// The blocks of non-zero height.
     pub blocks: Vec<Block>,
     /// Vehicle speed u, m/s.
@@ -425,8 +480,17 @@ impl Road {
     /// The road of a parameter set (assumed valid), `None` when there is neither a random
     /// profile nor a block.
     pub fn from_parameters(p: &Parameters) -> Option<Road> {
-        let random = (p.road_grade != 0.0)
-            .then(|| RandomRoad::new(p.road_grade, p.road_seed as u64, p.road_n_min, p.road_n_max));
+        Road::with_random(p, |key| Arc::new(key.build()))
+    }
+
+    /// [`Road::from_parameters`] with the random profile from `profile(key)` (called once,
+    /// only when the grade is not none): a cache's, or a fresh one. The profile must be the
+    /// one of the key ([`RoadProfileKey::build`]).
+    pub fn with_random(
+        p: &Parameters,
+        profile: impl FnOnce(&RoadProfileKey) -> Arc<RandomRoad>,
+    ) -> Option<Road> {
+        let random = RoadProfileKey::of(p).map(|key| profile(&key));
         let blocks: Vec<Block> = [
             (p.block_1_height, p.block_1_position, p.block_1_length),
             (p.block_2_height, p.block_2_position, p.block_2_length),

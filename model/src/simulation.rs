@@ -10,7 +10,7 @@
 
 use crate::exact::{sin_cos, DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
 use crate::parameters::{ParameterError, Parameters};
-use crate::road::Road;
+use crate::road::{RandomRoad, Road, RoadProfileKey};
 use crate::state_space::{
     Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
     ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
@@ -60,6 +60,16 @@ pub struct Model {
 impl Model {
     /// Builds the model of a parameter set; refuses an invalid one.
     pub fn new(p: &Parameters) -> Result<Model, ParameterError> {
+        Model::with_road_profile(p, |key| Arc::new(key.build()))
+    }
+
+    /// [`Model::new`] with the random road profile from `profile(key)` (a cache's; see
+    /// [`Road::with_random`]), called only when the parameters are valid and the grade is not
+    /// none.
+    pub fn with_road_profile(
+        p: &Parameters,
+        profile: impl FnOnce(&RoadProfileKey) -> Arc<RandomRoad>,
+    ) -> Result<Model, ParameterError> {
         let space = StateSpace::new(p)?;
         let mut to_inputs = HarmonicInputs::zeros();
         if p.engine_excitation != 0.0 {
@@ -78,7 +88,7 @@ impl Model {
             motor_omega: 2.0 * PI * p.motor_frequency(),
             to_inputs,
         };
-        let road = Road::from_parameters(p);
+        let road = Road::with_random(p, profile);
         Ok(Model {
             space,
             sources,

@@ -10,10 +10,12 @@
 //! - [`result`]: the typed results; [`series`]: time series as columns and CSV.
 //! - [`schema`]: the JSON Schemas derived from the same types.
 //! - [`limits`]: every limit and default, with its unit.
+//! - [`cache`]: the bounded process-wide cache of random road profiles.
 //!
 //! Errors in a document are [`FieldError`]s naming the JSON path (`engine.force`,
 //! `blocks[1].height`, `scenarios[2].grade`, `sweep.values[1]`) and the value.
 
+pub mod cache;
 pub mod document;
 pub mod error;
 pub mod limits;

@@ -18,8 +18,11 @@
 //! - `ride_band` is computed on the whole PSD (the rectangle rule of `band_power`; spectral
 //!   tones inside the band are added to its `rms`).
 //!
-//! Everything but `timings` is a deterministic function of the scenario.
+//! Everything but `timings` is a deterministic function of the scenario. The random road's
+//! profile comes from the process's bounded cache ([`crate::cache`]): built once per grade,
+//! seed and band, the same grids bit for bit.
 
+use crate::cache::road_profile;
 use crate::document::{Kind, Method, Scenario};
 use crate::error::{failed, RunError};
 use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
@@ -151,7 +154,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         .collect::<Result<_, _>>()?;
     let (channel_results, natural, series, mut timings) = match s.method {
         Method::Time => {
-            let model = Arc::new(Model::new(&p).map_err(failed)?);
+            let model = Arc::new(Model::with_road_profile(&p, road_profile).map_err(failed)?);
             let natural = natural_frequencies(&model.space.vehicle);
             let build_s = started.elapsed().as_secs_f64();
             let t = Instant::now();
@@ -260,11 +263,10 @@ fn analyse_records(
         .filter(|(_, unit)| is_acceleration(unit))
         .map(|(x, _)| *x)
         .collect();
-    let mut comforts = comfort_many_until(&accelerations, fs, &mut |f| {
-        progress(WELCH + WEIGHTING * f)
-    })
-    .ok_or(RunError::Cancelled)?
-    .into_iter();
+    let mut comforts =
+        comfort_many_until(&accelerations, fs, &mut |f| progress(WELCH + WEIGHTING * f))
+            .ok_or(RunError::Cancelled)?
+            .into_iter();
     let mut results = Vec::with_capacity(records.len());
     for (n, ((x, unit), psd)) in records.iter().zip(units).zip(psds).enumerate() {
         let segments = (x.len() - segment_length) / (segment_length - overlap) + 1;

@@ -219,7 +219,11 @@ pub fn welch_psd_many_until(
     let mut out = Vec::with_capacity(records.len());
     let transforms: usize = records
         .chunks(2)
-        .map(|pair| pair.iter().map(|x| (x.len() - settings.overlap) / step).max())
+        .map(|pair| {
+            pair.iter()
+                .map(|x| (x.len() - settings.overlap) / step)
+                .max()
+        })
         .map(|s| s.unwrap_or(0))
         .sum();
     let (mut done, mut points_since_call) = (0usize, 0usize);
