@@ -769,7 +769,7 @@ mod tests {
     fn grade_d_road(p: &Parameters) -> Road {
         let mut road = Road::from_parameters(p).unwrap();
         // Reuse the profile built once (seed 1, default band) to keep the tests fast.
-        road.random = Some(grade_d().1.clone());
+        road.random = Some(Arc::new(grade_d().1.clone()));
         road
     }
 

@@ -436,9 +436,14 @@ pub struct TimeSeries {
     pub values: Vec<Vec<f64>>,
 }
 
+/// Exact sub-steps between two calls of `run`'s `progress` at most (about 5 ms of stepping;
+/// with one sub-step a sample, a call every 8192 samples).
+pub const PROGRESS_EVERY_SUBSTEPS: usize = 8192;
+
 /// Runs the built-in sources alone from rest for `duration_s`, sampling `channels` at
-/// `sample_rate_hz` (one exact step per sample). `progress` is told the fraction done now and
-/// then and stops the run when it returns false.
+/// `sample_rate_hz` (one exact step per sample). `progress` is told the fraction done at
+/// least every 100th of the run and every [`PROGRESS_EVERY_SUBSTEPS`] sub-steps, and stops
+/// the run when it returns false.
 ///
 /// Only the outputs in `channels` are computed ([`OutputRows`]), and the sources are
 /// evaluated once a sample (see [`Simulator`]): the cost is one step and `channels.len()`
@@ -461,7 +466,12 @@ pub fn run(
         .map(|_| Vec::with_capacity(samples + 1))
         .collect();
     let mut y = vec![0.0; channels.len()];
-    let report_every = (samples / 100).max(1);
+    // At least every 100th of the run and every PROGRESS_EVERY_SUBSTEPS exact sub-steps
+    // (a few ms), so that a cancellation lands soon even when a sample takes many sub-steps.
+    let substeps = sim.model().substeps(h).max(1);
+    let report_every = (samples / 100)
+        .min(PROGRESS_EVERY_SUBSTEPS / substeps)
+        .max(1);
     for k in 0..=samples {
         if k > 0 {
             // Time from the sample index, so that long runs do not drift.

@@ -194,10 +194,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
             let natural = natural_frequencies(&space.vehicle);
             let build_s = started.elapsed().as_secs_f64();
             let t = Instant::now();
-            let results = spectral_channels(s, &p, &space, &channels);
-            if !progress(1.0) {
-                return Err(RunError::Cancelled);
-            }
+            let results = spectral_channels(s, &p, &space, &channels, progress)?;
             let timings = Timings {
                 build_s,
                 simulate_s: 0.0,
@@ -313,24 +310,37 @@ fn spectral_channels(
     p: &Parameters,
     space: &StateSpace,
     channels: &[usize],
-) -> BTreeMap<String, ChannelResult> {
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<BTreeMap<String, ChannelResult>, RunError> {
     let fs = s.sample_rate_hz;
     let segment_length = s.segment_length();
     let df = fs / segment_length as f64;
     let frequency_hz: Vec<f64> = (0..=segment_length / 2).map(|k| k as f64 * df).collect();
     let gq = grade_gq_n0(p.road_grade);
-    let density = road_response_psd(
-        space,
-        |n| road_psd(gq, n, p.road_n_min, p.road_n_max),
-        &frequency_hz,
-    );
+    // The response in chunks of frequencies, asking `progress` between them (a chunk is a few
+    // ms); only the channels' rows are kept.
+    let mut densities = vec![Vec::with_capacity(frequency_hz.len()); channels.len()];
+    for (n, chunk) in frequency_hz.chunks(SPECTRAL_CHUNK_BINS).enumerate() {
+        let density = road_response_psd(
+            space,
+            |n| road_psd(gq, n, p.road_n_min, p.road_n_max),
+            chunk,
+        );
+        for (d, &c) in densities.iter_mut().zip(channels) {
+            d.extend(density.row(c).iter());
+        }
+        let done = ((n + 1) * SPECTRAL_CHUNK_BINS).min(frequency_hz.len());
+        if !progress(done as f64 / frequency_hz.len() as f64) {
+            return Err(RunError::Cancelled);
+        }
+    }
     let tones = tone_amplitudes(s, p, space);
     let table = output_table();
     let mut results = BTreeMap::new();
-    for (name, &c) in s.outputs.iter().zip(channels) {
+    for ((name, &c), density) in s.outputs.iter().zip(channels).zip(densities) {
         let psd = Psd {
             frequency_hz: frequency_hz.clone(),
-            density: density.row(c).iter().copied().collect(),
+            density,
             settings: WelchSettings {
                 sample_rate_hz: fs,
                 segment_length,
@@ -388,8 +398,12 @@ fn spectral_channels(
             },
         );
     }
-    results
+    Ok(results)
 }
+
+/// Frequencies of the spectral method's response computed between two calls of `progress`
+/// (one 22-state complex solve each, a few µs).
+const SPECTRAL_CHUNK_BINS: usize = 1024;
 
 /// A built-in tone's steady state in every output.
 struct ToneAmplitudes {

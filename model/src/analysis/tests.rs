@@ -437,3 +437,47 @@ fn analysis_comfort_reaction_bands() {
         assert_eq!(comfort_reaction(a), label, "{a} m/s²");
     }
 }
+
+#[test]
+fn stoppable_analyses_give_the_same_numbers_and_stop_when_told() {
+    let fs = 512.0;
+    let records: Vec<Vec<f64>> = (0..3)
+        .map(|c| {
+            (0..40_000)
+                .map(|k| ((k * (c + 3)) as f64 * 0.013).sin() + 0.1 * (k as f64 * 0.7).cos())
+                .collect()
+        })
+        .collect();
+    let refs: Vec<&[f64]> = records.iter().map(|r| r.as_slice()).collect();
+    let settings = WelchSettings::for_signal(fs, 8192);
+    let mut calls = 0;
+    let psds = welch_psd_many_until(&refs, settings, &mut |_| {
+        calls += 1;
+        true
+    })
+    .unwrap()
+    .unwrap();
+    assert_eq!(psds, welch_psd_many(&refs, settings).unwrap());
+    // 2 pairs × 8 segments of 8192 points: a call every 8 transforms, and one at the end
+    assert_eq!(calls, 3);
+    assert_eq!(
+        welch_psd_many_until(&refs, settings, &mut |_| false).unwrap(),
+        None
+    );
+
+    let mut fractions = Vec::new();
+    let measures = comfort_many_until(&refs, fs, &mut |f| {
+        fractions.push(f);
+        true
+    })
+    .unwrap();
+    assert_eq!(measures, comfort_many(&refs, fs));
+    // two transforms a pair, a call after each
+    assert_eq!(fractions, vec![0.25, 0.5, 0.75, 1.0]);
+    let mut calls = 0;
+    let stopped = comfort_many_until(&refs, fs, &mut |_| {
+        calls += 1;
+        false
+    });
+    assert_eq!((stopped, calls), (None, 1));
+}
