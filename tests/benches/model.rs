@@ -35,6 +35,10 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
+#[path = "plain_loop.rs"]
+mod plain_loop;
+use plain_loop::PlainLoop;
+
 const STEPS: usize = 200_000;
 const REPEATS: usize = 7;
 const H: f64 = 1.0 / 2560.0;
@@ -94,39 +98,6 @@ fn preset() -> Parameters {
 
 fn channels() -> Vec<usize> {
     CHANNELS.iter().map(|c| output_index(c).unwrap()).collect()
-}
-
-/// The plain loop: column-major `[[f64; N]]` matrices, `y = Φx + Γ0u + Γ1Δu`, no skipping.
-struct PlainLoop {
-    phi: Vec<[f64; STATE_COUNT]>,
-    gamma0: Vec<[f64; STATE_COUNT]>,
-    gamma1: Vec<[f64; STATE_COUNT]>,
-}
-
-impl PlainLoop {
-    fn new(d: &Discretisation) -> Self {
-        let cols = |m: &dyn Fn(usize, usize) -> f64, n: usize| -> Vec<[f64; STATE_COUNT]> {
-            (0..n).map(|j| std::array::from_fn(|i| m(i, j))).collect()
-        };
-        PlainLoop {
-            phi: cols(&|i, j| d.phi[(i, j)], STATE_COUNT),
-            gamma0: cols(&|i, j| d.gamma0[(i, j)], INPUT_COUNT),
-            gamma1: cols(&|i, j| d.gamma1[(i, j)], INPUT_COUNT),
-        }
-    }
-
-    #[inline(never)]
-    fn step(&self, x: &[f64; STATE_COUNT], u: &[f64], du: &[f64]) -> [f64; STATE_COUNT] {
-        let mut y = [0.0; STATE_COUNT];
-        for (m, v) in [(&self.phi, &x[..]), (&self.gamma0, u), (&self.gamma1, du)] {
-            for (col, &vj) in m.iter().zip(v) {
-                for i in 0..STATE_COUNT {
-                    y[i] += col[i] * vj;
-                }
-            }
-        }
-        y
-    }
 }
 
 fn road_inputs(road: &Road, t: f64) -> Input {

@@ -1,6 +1,8 @@
 //! The server under load over loopback: jobs per second and p50/p99 latency (submit → result
 //! downloaded) of the paper's random-road preset (60 s at 2560 Hz) with 1, 2 and 8 concurrent
-//! clients, and the time of one such job alone (in process, no HTTP).
+//! clients and of its spectral method with 8, each beside the time of one such job alone (in
+//! process, no HTTP) and as a share of the compute limit (cores ÷ that time; issue 9 asks
+//! ≥ 40 jobs/s and ≥ 150 jobs/s, each ≥ 80 % of its limit).
 //!
 //! Runs the release binary (`$AGRIVIB_BIN`, else `target/release/agrivib`) with its default
 //! worker count (the cores) on a temp data dir. Every loop is bounded in count and time.
@@ -12,8 +14,10 @@ use serde_json::{json, Value};
 use server_support::{Client, Server, TempDir, RANDOM_ROAD};
 use std::time::{Duration, Instant};
 
-/// (concurrent clients, jobs each)
-const LEVELS: [(usize, usize); 3] = [(1, 5), (2, 4), (8, 2)];
+/// (concurrent clients, jobs each) of the 60 s job
+const LEVELS: [(usize, usize); 3] = [(1, 5), (2, 4), (8, 4)];
+/// (concurrent clients, jobs each) of the spectral job
+const SPECTRAL_LEVELS: [(usize, usize); 1] = [(8, 8)];
 /// A level that takes longer than this is cut short (and says so).
 const LEVEL_TIME_LIMIT: Duration = Duration::from_secs(300);
 /// Runs of the job alone, in process.
@@ -23,10 +27,14 @@ fn job() -> Value {
     json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 60}})
 }
 
+fn spectral_job() -> Value {
+    json!({"preset": RANDOM_ROAD, "overrides": {"method": "spectral", "time_series": null}})
+}
+
 /// Submits, polls to the end, downloads the result; returns the latency.
-fn one_job(client: &Client) -> Duration {
+fn one_job(client: &Client, job: &Value) -> Duration {
     let started = Instant::now();
-    let id = client.submit(&job());
+    let id = client.submit(job);
     let status = client.wait_finished(&id, LEVEL_TIME_LIMIT);
     assert_eq!(status["status"], "successful", "{status}");
     let result = client.get(&format!("/v1/jobs/{id}/results"));
@@ -34,14 +42,11 @@ fn one_job(client: &Client) -> Duration {
     started.elapsed()
 }
 
-fn percentile(sorted: &[Duration], p: f64) -> Duration {
-    let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
-    sorted[rank.clamp(1, sorted.len()) - 1]
-}
-
-fn main() {
+/// The median time of the job alone, in process (the road cache warm), s.
+fn alone_s(job: &Value) -> f64 {
     let scenario =
-        agrivib_scenarios::ScenarioRequest::scenario_from(&job()).expect("the preset parses");
+        agrivib_scenarios::ScenarioRequest::scenario_from(job).expect("the preset parses");
+    agrivib_scenarios::run(&scenario, &mut |_| true).expect("the preset runs");
     let mut alone: Vec<Duration> = (0..ALONE_RUNS)
         .map(|_| {
             let started = Instant::now();
@@ -50,52 +55,82 @@ fn main() {
         })
         .collect();
     alone.sort();
+    alone[ALONE_RUNS / 2].as_secs_f64()
+}
+
+/// `clients` clients submitting `jobs_each` jobs each; prints jobs/s, its share of the
+/// compute limit `limit` (jobs/s) and the latencies.
+fn level(server: &Server, job: &Value, name: &str, clients: usize, jobs_each: usize, limit: f64) {
+    let started = Instant::now();
+    let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..clients)
+            .map(|_| {
+                let client = server.client().unchecked();
+                scope.spawn(move || {
+                    let mut mine = Vec::new();
+                    for _ in 0..jobs_each {
+                        if started.elapsed() > LEVEL_TIME_LIMIT {
+                            break;
+                        }
+                        mine.push(one_job(&client, job));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    let wall = started.elapsed();
+    latencies.sort();
+    let cut = if latencies.len() < clients * jobs_each {
+        " (cut short)"
+    } else {
+        ""
+    };
+    let rate = latencies.len() as f64 / wall.as_secs_f64();
     println!(
-        "server_load: one {RANDOM_ROAD} job (60 s at 2560 Hz) alone, in process: median {:.3} s of {ALONE_RUNS}",
-        alone[ALONE_RUNS / 2].as_secs_f64()
+        "server_load: {name:<9} {clients:>7} {:>5} {rate:>7.2} {:>6.0} % {:>7.3} {:>7.3}{cut}",
+        latencies.len(),
+        100.0 * rate / limit,
+        percentile(&latencies, 50.0).as_secs_f64(),
+        percentile(&latencies, 99.0).as_secs_f64(),
+    );
+}
+
+fn percentile(sorted: &[Duration], p: f64) -> Duration {
+    let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
+}
+
+fn main() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (time_job, spectral) = (alone_s(&job()), alone_s(&spectral_job()));
+    let (time_limit, spectral_limit) = (cores as f64 / time_job, cores as f64 / spectral);
+    println!(
+        "server_load: alone, in process: the {RANDOM_ROAD} job (60 s at 2560 Hz) {:.1} ms, its spectral method {:.1} ms (medians of {ALONE_RUNS}); compute limits on {cores} cores: {time_limit:.1} and {spectral_limit:.1} jobs/s",
+        time_job * 1e3,
+        spectral * 1e3
     );
 
     let dir = TempDir::new("bench");
     let server = Server::start(&dir.0, &["--queue-capacity", "1000"]);
     let workers = server.client().get("/healthz").json()["queue"]["workers"].clone();
     println!("server_load: {workers} workers, loopback, latency = submit → result downloaded (polling every {:?})", server_support::POLL_INTERVAL);
-    println!("server_load: clients  jobs  jobs/s   p50 s   p99 s");
+    println!("server_load: job       clients  jobs  jobs/s  of limit   p50 s   p99 s");
     for (clients, jobs_each) in LEVELS {
-        let started = Instant::now();
-        let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..clients)
-                .map(|_| {
-                    let client = server.client().unchecked();
-                    scope.spawn(move || {
-                        let mut mine = Vec::new();
-                        for _ in 0..jobs_each {
-                            if started.elapsed() > LEVEL_TIME_LIMIT {
-                                break;
-                            }
-                            mine.push(one_job(&client));
-                        }
-                        mine
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().unwrap())
-                .collect()
-        });
-        let wall = started.elapsed();
-        latencies.sort();
-        let cut = if latencies.len() < clients * jobs_each {
-            " (cut short)"
-        } else {
-            ""
-        };
-        println!(
-            "server_load: {clients:>7} {:>5} {:>7.2} {:>7.3} {:>7.3}{cut}",
-            latencies.len(),
-            latencies.len() as f64 / wall.as_secs_f64(),
-            percentile(&latencies, 50.0).as_secs_f64(),
-            percentile(&latencies, 99.0).as_secs_f64(),
+        level(&server, &job(), "60 s", clients, jobs_each, time_limit);
+    }
+    for (clients, jobs_each) in SPECTRAL_LEVELS {
+        level(
+            &server,
+            &spectral_job(),
+            "spectral",
+            clients,
+            jobs_each,
+            spectral_limit,
         );
     }
 }
