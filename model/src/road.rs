@@ -72,7 +72,8 @@
 //! On the grid the values are the harmonic sum to rounding (~1e-15 of the RMS); `sin`, `cos`
 //! and the FFT may round differently on another platform, so profiles there agree to that
 //! level, not bit for bit. Building a road takes four FFTs of 524288 points (about 0.1 s in
-//! release) and stores 4 arrays of N values (16 MB); nothing is shared between roads.
+//! release) and stores 4 arrays of N values (16 MB); a [`Road`] holds its profile in an `Arc`, so
+//! roads of the same [`RoadProfileKey`] can share one (the scenario engine's cache does).
 //!
 //! # Blocks
 //!
