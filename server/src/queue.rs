@@ -8,6 +8,7 @@
 //! if the store moves it from accepted to running, and a cancelled job's late result is
 //! refused by the store.
 
+use crate::store::space::Stored;
 use crate::store::{Status, Store};
 use agrivib_scenarios::{run, RunError, Scenario};
 use std::collections::{HashMap, VecDeque};
@@ -282,7 +283,13 @@ impl Queue {
                 return;
             }
             if let Err(e) = self.execute(&next, &flag) {
+                // The store refused a step of the job's life (the disk): the job must not stay
+                // accepted or running with no worker on it.
                 eprintln!("agrivib: job {}: {e}", next.id);
+                let reason = format!("the store could not record this job's progress: {e}");
+                if self.store.fail(&next.id, &reason).is_err() {
+                    self.store.defer_failure(&next.id, &reason);
+                }
             }
             lock(&self.running).remove(&next.id);
         }
@@ -335,9 +342,7 @@ impl Queue {
         self.record_run_time(started.elapsed());
         match outcome {
             Ok(Ok(result)) => match serde_json::to_string(&result) {
-                Ok(body) => {
-                    self.store.succeed(id, &body)?;
-                }
+                Ok(body) => self.store_result(id, &body),
                 Err(e) => {
                     self.store.fail(
                         id,
@@ -375,6 +380,23 @@ impl Queue {
             }
         }
         Ok(())
+    }
+
+    /// Stores a result; one that cannot be stored (over a limit, the quota, the disk's room,
+    /// or the write fails) fails its job with the reason: never a job left running.
+    fn store_result(&self, id: &str, body: &str) {
+        let reason = match self.store.succeed(id, body) {
+            Ok(Stored::Stored | Stored::Dismissed) => return,
+            Ok(Stored::Refused(reason)) => format!("the result was not stored: {reason}"),
+            Err(e) => format!("the result could not be stored: {e}"),
+        };
+        eprintln!("agrivib: job {id}: {reason}");
+        if let Err(e) = self.store.fail(id, &reason) {
+            // The disk refused that too: the job reads as failed, and the store's probe writes
+            // it when the disk takes writes again (or the next start runs it again).
+            eprintln!("agrivib: job {id}: recording its failure: {e}");
+            self.store.defer_failure(id, &reason);
+        }
     }
 
     /// The scenario of a recovered job, parsed again from the store.

@@ -5,6 +5,9 @@
 use crate::http::limits::HEALTH_PATH;
 use crate::http::{router, App};
 use crate::queue::{Queue, QueueSettings, DEFAULT_JOB_TIME_LIMIT_S, DEFAULT_QUEUE_CAPACITY};
+use crate::store::space::{
+    StoreLimits, DEFAULT_MAX_RESULT_MB, DEFAULT_MAX_STORE_MB, PROBE_INTERVAL,
+};
 use crate::store::Store;
 use anyhow::Context;
 use std::io::Write;
@@ -51,6 +54,14 @@ pub struct ServeOptions {
     #[arg(long, value_name = "H", default_value_t = DEFAULT_RETENTION_H,
           value_parser = clap::value_parser!(u64).range(0..=100 * 365 * 24))]
     pub retention_h: u64,
+    /// Store quota: results are refused and new jobs get 507 beyond it, MB
+    #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_STORE_MB,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000_000))]
+    pub max_store_mb: u64,
+    /// Largest result of one job; a larger one fails the job, MB
+    #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_RESULT_MB,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub max_result_mb: u64,
 }
 
 fn non_empty(text: &str) -> Result<String, String> {
@@ -62,6 +73,15 @@ fn non_empty(text: &str) -> Result<String, String> {
 }
 
 impl ServeOptions {
+    /// The store's limits from these options.
+    pub fn store_limits(&self) -> StoreLimits {
+        const MB: u64 = 1_000_000;
+        StoreLimits {
+            max_store_bytes: self.max_store_mb.saturating_mul(MB),
+            max_result_bytes: self.max_result_mb.saturating_mul(MB),
+        }
+    }
+
     /// The queue's settings from these options.
     pub fn queue(&self) -> QueueSettings {
         QueueSettings {
@@ -76,7 +96,7 @@ impl ServeOptions {
 
 /// Serves until SIGINT or SIGTERM; prints `listening on http://ADDR` on stdout once it listens.
 pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
-    let store = Arc::new(Store::open(&options.data_dir)?);
+    let store = Arc::new(Store::open_with(&options.data_dir, options.store_limits())?);
     let queue = Queue::start(Arc::clone(&store), options.queue())?;
     if options.token.is_none() && !options.addr.ip().is_loopback() {
         eprintln!(
@@ -84,11 +104,11 @@ pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
             options.addr
         );
     }
-    let app = Arc::new(App {
-        store: Arc::clone(&store),
-        queue: Arc::clone(&queue),
-        token: options.token.clone(),
-    });
+    let app = Arc::new(App::new(
+        Arc::clone(&store),
+        Arc::clone(&queue),
+        options.token.clone(),
+    ));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_name("agrivib-http")
@@ -101,6 +121,7 @@ pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
         let local = listener.local_addr()?;
         println!("listening on http://{local}");
         std::io::stdout().flush().ok();
+        tokio::spawn(store_prober(Arc::clone(&store)));
         if options.retention_h > 0 {
             tokio::spawn(retention_sweeper(Arc::clone(&store), options.retention_h));
         }
@@ -129,6 +150,18 @@ async fn retention_sweeper(store: Arc<Store>, retention_h: u64) {
             Ok(Err(e)) => eprintln!("agrivib: retention sweep: {e}"),
             Err(e) => eprintln!("agrivib: retention sweep: {e}"),
         }
+    }
+}
+
+/// Probes the store while it is in trouble (and writes the failures the disk refused).
+async fn store_prober(store: Arc<Store>) {
+    let mut tick = tokio::time::interval(PROBE_INTERVAL);
+    loop {
+        tick.tick().await;
+        let store = Arc::clone(&store);
+        tokio::task::spawn_blocking(move || store.probe())
+            .await
+            .ok();
     }
 }
 

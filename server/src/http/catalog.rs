@@ -1,9 +1,10 @@
 //! The read-only documents: the presets, the model, the JSON Schemas, the OpenAPI document
 //! and the health check.
 
-use super::documents::{Health, Link, ModelDocument, PresetEntry, PresetList};
+use super::documents::{Health, HealthStatus, Link, ModelDocument, PresetEntry, PresetList};
 use super::problem::Problem;
 use super::{json_response, openapi, App};
+use crate::store::StoreError;
 use agrivib_scenarios::{preset_document, preset_names, schema};
 use axum::extract::rejection::PathRejection;
 use axum::extract::{Path, State};
@@ -109,13 +110,33 @@ pub async fn schema_file(file: Result<Path<String>, PathRejection>) -> Result<Re
     Ok(json_response(StatusCode::OK, schema))
 }
 
-/// `GET /healthz`: unauthenticated; the queue's counts.
+/// `GET /healthz`: unauthenticated; the queue's counts and the store's sizes; `503` and
+/// `degraded` with the reason while the store cannot take new work.
 pub async fn health(State(app): State<Arc<App>>) -> Response {
+    let store = Arc::clone(&app.store);
+    let usage = tokio::task::spawn_blocking(move || store.usage())
+        .await
+        .unwrap_or_else(|e| Err(StoreError::Unavailable(e.to_string())));
+    let (store, read_error) = match usage {
+        Ok(usage) => (Some(usage), None),
+        Err(e) => (None, Some(format!("the store cannot be read: {e}"))),
+    };
+    let reason = app
+        .store
+        .condition()
+        .map(|c| c.reason().to_string())
+        .or(read_error);
+    let (code, status) = match reason {
+        None => (StatusCode::OK, HealthStatus::Ok),
+        Some(_) => (StatusCode::SERVICE_UNAVAILABLE, HealthStatus::Degraded),
+    };
     json_response(
-        StatusCode::OK,
+        code,
         &Health {
-            status: "ok".into(),
+            status,
+            reason,
             queue: app.queue.snapshot(),
+            store,
         },
     )
 }

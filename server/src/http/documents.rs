@@ -2,6 +2,7 @@
 //! document are derived from the same types that serialise them.
 
 use crate::queue::QueueSnapshot;
+use crate::store::space::StoreUsage;
 use crate::store::{JobRecord, Status};
 use agrivib_model::parameters::ParameterInfo;
 use agrivib_model::response::Mode;
@@ -105,12 +106,28 @@ pub struct PresetList {
     pub scenarios: Vec<PresetEntry>,
 }
 
-/// Whether the service is up (`ok`) and its queue's counts.
+/// Whether the service can take work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum HealthStatus {
+    /// Up, and the store takes writes (`200`).
+    Ok,
+    /// Up, but the store cannot take new work: the disk refused a write or has no room, or the
+    /// quota is used up (`503`, with `reason`).
+    Degraded,
+}
+
+/// Whether the service is up and can take work, its queue's counts and its store's sizes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Health {
-    pub status: String,
+    pub status: HealthStatus,
+    /// Why it is degraded (what failed and what to do).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     pub queue: QueueSnapshot,
+    /// Null when the store cannot be read.
+    pub store: Option<StoreUsage>,
 }
 
 /// The model: every parameter (unit, default, rule), every output, and the modes at the

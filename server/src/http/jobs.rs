@@ -3,7 +3,10 @@
 
 use super::body::{fingerprint, idempotency_key, json_body, new_id};
 use super::documents::{job_path, status_info, BatchAccepted, JobList, Link};
-use super::limits::{DEFAULT_PAGE_LIMIT, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S, PROCESS_ID};
+use super::limits::{
+    DEFAULT_PAGE_LIMIT, MAX_CONCURRENT_RESULT_READS, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S,
+    PROCESS_ID, RESULT_READ_RETRY_AFTER_S, RESULT_READ_WAIT_S,
+};
 use super::problem::Problem;
 use super::{blocking, json_response, App};
 use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
@@ -18,6 +21,8 @@ use axum::response::{IntoResponse, Response};
 use serde_json::Value;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::OwnedSemaphorePermit;
 
 /// Runs a scenario-module parser, turning a panic into a 500 rather than a dropped connection.
 fn parse_guarded<T>(parse: impl FnOnce() -> Result<T, FieldError>) -> Result<T, Problem> {
@@ -413,7 +418,26 @@ fn no_result(job: &JobRecord) -> Problem {
     }
 }
 
-/// The stored result of a successful job, or why there is none.
+/// A turn for a read that loads a whole result: waits up to [`RESULT_READ_WAIT_S`] for one
+/// of the [`MAX_CONCURRENT_RESULT_READS`], then 503 with `Retry-After`.
+async fn result_read_turn(app: &Arc<App>) -> Result<OwnedSemaphorePermit, Problem> {
+    let turn = Arc::clone(&app.result_reads).acquire_owned();
+    match tokio::time::timeout(Duration::from_secs(RESULT_READ_WAIT_S), turn).await {
+        Ok(Ok(permit)) => Ok(permit),
+        _ => Err(Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "busy",
+            "Busy",
+            format!(
+                "{MAX_CONCURRENT_RESULT_READS} reads of whole results (results, plots, CSV) run                  at a time and none became free in {RESULT_READ_WAIT_S} s; try again later"
+            ),
+        )
+        .retry_after(RESULT_READ_RETRY_AFTER_S)),
+    }
+}
+
+/// The stored result of a successful job, or why there is none. The caller holds a
+/// [`result_read_turn`].
 async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     let (app, id) = (Arc::clone(app), id.to_string());
     blocking(move || {
@@ -435,6 +459,7 @@ async fn render_result<T: Send + 'static>(
     id: &str,
     render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
 ) -> Result<T, Problem> {
+    let _turn = result_read_turn(app).await?;
     let body = load_result(app, id).await?;
     blocking(move || {
         let result: ScenarioResult = serde_json::from_str(&body)
@@ -450,6 +475,7 @@ pub async fn job_results(
     id: Result<Path<String>, PathRejection>,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
+    let _turn = result_read_turn(&app).await?;
     let body = load_result(&app, &id).await?;
     Ok((
         StatusCode::OK,

@@ -18,3 +18,11 @@ pub const PROCESS_ID: &str = "scenario";
 pub const HEALTH_PATH: &str = "/healthz";
 /// The media type of every error.
 pub const PROBLEM_JSON: &str = "application/problem+json";
+/// Reads that load a whole stored result (the result JSON, a plot, the CSV) at once, at most;
+/// each holds the result in memory (and a plot or the CSV its parsed form too), so this bounds
+/// the memory they take.
+pub const MAX_CONCURRENT_RESULT_READS: usize = 2;
+/// How long such a read waits for its turn before it is answered 503, s.
+pub const RESULT_READ_WAIT_S: u64 = 30;
+/// The `Retry-After` of that 503, s.
+pub const RESULT_READ_RETRY_AFTER_S: u64 = 5;

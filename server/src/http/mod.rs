@@ -38,6 +38,21 @@ pub struct App {
     pub store: Arc<Store>,
     pub queue: Arc<Queue>,
     pub token: Option<String>,
+    /// Turns for the reads that load a whole result ([`limits::MAX_CONCURRENT_RESULT_READS`]).
+    pub result_reads: Arc<tokio::sync::Semaphore>,
+}
+
+impl App {
+    pub fn new(store: Arc<Store>, queue: Arc<Queue>, token: Option<String>) -> App {
+        App {
+            store,
+            queue,
+            token,
+            result_reads: Arc::new(tokio::sync::Semaphore::new(
+                limits::MAX_CONCURRENT_RESULT_READS,
+            )),
+        }
+    }
 }
 
 /// The service's routes (the OpenAPI document lists the same; a test checks each answers).

@@ -5,8 +5,8 @@
 use super::catalog::schema_names;
 use super::documents::{BatchAccepted, Health, JobList, ModelDocument, PresetList, StatusInfo};
 use super::limits::{
-    DEFAULT_PAGE_LIMIT, HEALTH_PATH, MAX_BODY_BYTES, MAX_IDEMPOTENCY_KEY_BYTES, MAX_PAGE_LIMIT,
-    PROBLEM_JSON,
+    DEFAULT_PAGE_LIMIT, HEALTH_PATH, MAX_BODY_BYTES, MAX_CONCURRENT_RESULT_READS,
+    MAX_IDEMPOTENCY_KEY_BYTES, MAX_PAGE_LIMIT, PROBLEM_JSON, RESULT_READ_WAIT_S,
 };
 use super::problem::ProblemDocument;
 use crate::store::Status;
@@ -47,6 +47,9 @@ fn operation(
     responses: Value,
 ) -> Value {
     let mut responses = responses;
+    if STORE_OPERATIONS.contains(&id) {
+        responses["503"] = store_unavailable(c, id);
+    }
     if id != "health" {
         responses["401"] = problem(
             c,
@@ -87,10 +90,35 @@ fn submission_responses(c: &mut Components, accepted: Value, what: &str) -> Valu
         "415": problem(c, "the body is not sent as application/json"),
         "422": problem(c, "a field is unknown, of the wrong type or out of range (`field` and `value` name it), or the Idempotency-Key was used with another body"),
         "503": {
-            "description": "the queue is full; nothing was stored",
+            "description": "the queue is full (`queue-full`), or the store's disk cannot take a write now (`store-unavailable`); nothing was stored",
             "headers": {"Retry-After": retry_after},
             "content": content(PROBLEM_JSON, c.schema::<ProblemDocument>())
-        }
+        },
+        "507": problem(c, "the store's quota (--max-store-mb) is used up (`store-full`); delete finished jobs or raise the quota; nothing was stored")
+    })
+}
+
+/// The operations that read or write the job store: each may answer 503 while the store's
+/// disk cannot serve it (and those reading a whole result, 503 `busy` when no turn came).
+const STORE_OPERATIONS: [&str; 6] = [
+    "list_jobs",
+    "get_job",
+    "dismiss_job",
+    "get_result",
+    "get_time_series_csv",
+    "get_plot",
+];
+
+fn store_unavailable(c: &mut Components, id: &str) -> Value {
+    let busy = if matches!(id, "get_result" | "get_time_series_csv" | "get_plot") {
+        &format!(", or (`busy`) {MAX_CONCURRENT_RESULT_READS} reads of whole results were running and none ended within {RESULT_READ_WAIT_S} s")[..]
+    } else {
+        ""
+    };
+    json!({
+        "description": format!("the store's disk cannot serve the request now (`store-unavailable`){busy}; nothing was changed"),
+        "headers": {"Retry-After": {"schema": {"type": "integer"}, "description": "seconds before trying again"}},
+        "content": content(PROBLEM_JSON, c.schema::<ProblemDocument>())
     })
 }
 
@@ -109,14 +137,19 @@ fn paths(c: &mut Components) -> Map<String, Value> {
     };
 
     let ok = |what: &str, schema: Value| json!({"200": {"description": what, "content": content("application/json", schema)}});
-    let r = ok("up", c.schema::<Health>());
+    let mut r = ok(
+        "up, and the store takes writes (`ok`)",
+        c.schema::<Health>(),
+    );
+    r["503"] = json!({"description": "up, but the store cannot take new work (`degraded`, with the reason): its disk refused a write or has no room, or its quota is used up",
+                      "content": content("application/json", c.schema::<Health>())});
     add(
         HEALTH_PATH,
         "get",
         operation(
             c,
             "health",
-            "liveness and queue counts; needs no token",
+            "liveness, queue counts and the store's sizes; needs no token",
             vec![],
             None,
             r,

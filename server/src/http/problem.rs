@@ -4,6 +4,7 @@
 //! rejections and unknown routes included, with the request path as `instance`.
 
 use super::limits::{MAX_BODY_BYTES, MAX_REJECTION_TEXT, PROBLEM_JSON};
+use crate::store::space::DISK_RETRY_AFTER_S;
 use crate::store::StoreError;
 use agrivib_scenarios::FieldError;
 use axum::body::Body;
@@ -151,8 +152,27 @@ impl From<FieldError> for Problem {
 }
 
 impl From<StoreError> for Problem {
+    /// The disk's trouble is a 503 with `Retry-After` (the request may succeed later), a full
+    /// store a 507; anything else is the server's own failure.
     fn from(e: StoreError) -> Problem {
-        Problem::internal(e.to_string())
+        match e {
+            StoreError::Full(reason) => Problem::new(
+                StatusCode::INSUFFICIENT_STORAGE,
+                "store-full",
+                "Store full",
+                reason,
+            ),
+            e if e.is_disk_trouble() => Problem::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "store-unavailable",
+                "Store unavailable",
+                format!(
+                    "the job store cannot write now ({e}); nothing was changed; try again later"
+                ),
+            )
+            .retry_after(DISK_RETRY_AFTER_S),
+            e => Problem::internal(e.to_string()),
+        }
     }
 }
 

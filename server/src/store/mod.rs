@@ -6,8 +6,16 @@
 //! moment cannot both win. The file is in WAL mode with `synchronous = FULL`: a commit is on
 //! disk when it returns, so a job is durable before its `202` is sent, and a kill -9 or a power
 //! cut loses nothing that was acknowledged.
+//!
+//! By concern: [`lock`] (one server per data directory), [`integrity`] (what is checked
+//! before the store is served), [`space`] (limits, quota, VACUUM, disk trouble).
+
+pub mod integrity;
+pub mod lock;
+pub mod space;
 
 use rusqlite::{params, Connection, OptionalExtension};
+use space::{Health, StoreLimits, Stored};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -38,6 +46,10 @@ CREATE INDEX IF NOT EXISTS jobs_by_batch ON jobs (batch_id, seq);
 CREATE TABLE IF NOT EXISTS results (
     job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
     body   TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS store_probe (
+    id    INTEGER PRIMARY KEY CHECK (id = 1),
+    at_ms INTEGER NOT NULL
 );
 CREATE TABLE IF NOT EXISTS idempotency_keys (
     key         TEXT PRIMARY KEY,
@@ -183,19 +195,50 @@ pub struct Recovery {
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    #[error("job store {path}: {source}")]
+    #[error("job store {}: {source}", .path.display())]
     Open {
         path: PathBuf,
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    #[error(transparent)]
+    Locked(#[from] lock::LockError),
+    #[error("job store {}: {source}", .path.display())]
+    Integrity {
+        path: PathBuf,
+        source: integrity::IntegrityError,
+    },
     #[error("job store: {0}")]
     Sql(#[from] rusqlite::Error),
+    /// The store cannot write now (the disk); try again later.
+    #[error("{0}")]
+    Unavailable(String),
+    /// The store's quota is used up.
+    #[error("{0}")]
+    Full(String),
+}
+
+impl StoreError {
+    /// Whether the disk (not a bug, not the request) is the cause: the answer is a 503.
+    pub fn is_disk_trouble(&self) -> bool {
+        match self {
+            StoreError::Sql(e) => space::is_disk_error(e),
+            StoreError::Unavailable(_) => true,
+            _ => false,
+        }
+    }
 }
 
 /// The SQLite job store: one connection that writes, one that reads (WAL lets them overlap).
 pub struct Store {
     writer: Mutex<Connection>,
     reader: Mutex<Connection>,
+    /// The database file, and the directory it is in.
+    path: PathBuf,
+    dir: PathBuf,
+    limits: StoreLimits,
+    health: Health,
+    /// Held for the store's life; declared last so that the connections close first.
+    _lock: lock::DataDirLock,
 }
 
 fn lock(connection: &Mutex<Connection>) -> MutexGuard<'_, Connection> {
@@ -203,6 +246,51 @@ fn lock(connection: &Mutex<Connection>) -> MutexGuard<'_, Connection> {
     connection
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A new store, made as `NAME.new` and moved into place once complete, so that a crash while
+/// making it never leaves a 0-byte or half-made file where a store is expected.
+fn create_store(dir: &Path, path: &Path) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let fresh = dir.join(format!("{DATABASE_FILE}.new"));
+    for leftover in [fresh.clone(), integrity::wal_path(&fresh)] {
+        match std::fs::remove_file(&leftover) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Box::new(e)),
+            _ => {}
+        }
+    }
+    {
+        let connection = Connection::open(&fresh)?;
+        // Before the first table: a database's auto_vacuum mode is fixed when it is made.
+        connection.pragma_update(None, "auto_vacuum", "INCREMENTAL")?;
+        connection.pragma_update(None, "journal_mode", "WAL")?;
+        connection.pragma_update(None, "synchronous", "FULL")?;
+        connection.execute_batch(SCHEMA)?;
+        // Closing the last connection checkpoints the WAL into the file and removes it.
+    }
+    std::fs::File::open(&fresh)?.sync_all()?;
+    std::fs::rename(&fresh, path)?;
+    #[cfg(unix)]
+    std::fs::File::open(dir)?.sync_all()?;
+    Ok(())
+}
+
+/// A store made before incremental VACUUM was used is rebuilt with it once (a full VACUUM,
+/// which needs about the store's size free on its disk); if that fails the store is served
+/// as it is and the rebuild is tried at the next start.
+fn enable_incremental_vacuum(connection: &Connection) -> rusqlite::Result<()> {
+    const INCREMENTAL: i64 = 2;
+    let mode: i64 = connection.query_row("PRAGMA auto_vacuum", [], |r| r.get(0))?;
+    if mode == INCREMENTAL {
+        return Ok(());
+    }
+    connection.pragma_update(None, "auto_vacuum", "INCREMENTAL")?;
+    match connection.execute_batch("VACUUM") {
+        Ok(()) => eprintln!("agrivib: the store now returns deleted space to the disk (incremental VACUUM)"),
+        Err(e) => eprintln!(
+            "agrivib: warning: turning on incremental VACUUM failed ({e}); deleted space stays in the file until it succeeds at a later start"
+        ),
+    }
+    Ok(())
 }
 
 fn open_connection(path: &Path) -> rusqlite::Result<Connection> {
@@ -215,15 +303,33 @@ fn open_connection(path: &Path) -> rusqlite::Result<Connection> {
 }
 
 impl Store {
-    /// Opens (or creates) the store in `dir`, creating the directory if needed.
+    /// Opens (or creates) the store in `dir` with the default limits.
     pub fn open(dir: &Path) -> Result<Store, StoreError> {
+        Store::open_with(dir, StoreLimits::default())
+    }
+
+    /// Opens (or creates) the store in `dir`, creating the directory if needed: takes the
+    /// directory's lock, checks the files and the database ([`integrity`]), makes a missing
+    /// store aside and moves it into place, and turns on incremental VACUUM in a store made
+    /// before it was used.
+    pub fn open_with(dir: &Path, limits: StoreLimits) -> Result<Store, StoreError> {
         let path = dir.join(DATABASE_FILE);
         let open_error = |source: Box<dyn std::error::Error + Send + Sync>| StoreError::Open {
             path: path.clone(),
             source,
         };
+        let damaged = |source| StoreError::Integrity {
+            path: path.clone(),
+            source,
+        };
         std::fs::create_dir_all(dir).map_err(|e| open_error(Box::new(e)))?;
+        let held = lock::DataDirLock::acquire(dir)?;
+        if !integrity::check_files(&path).map_err(damaged)? {
+            create_store(dir, &path).map_err(open_error)?;
+        }
         let writer = open_connection(&path).map_err(|e| open_error(Box::new(e)))?;
+        integrity::check_database(&writer, &path).map_err(damaged)?;
+        enable_incremental_vacuum(&writer).map_err(|e| open_error(Box::new(e)))?;
         writer
             .execute_batch(SCHEMA)
             .map_err(|e| open_error(Box::new(e)))?;
@@ -231,18 +337,37 @@ impl Store {
         Ok(Store {
             writer: Mutex::new(writer),
             reader: Mutex::new(reader),
+            path,
+            dir: dir.to_path_buf(),
+            limits,
+            health: Health::default(),
+            _lock: held,
         })
+    }
+
+    pub fn limits(&self) -> StoreLimits {
+        self.limits
     }
 
     /// What `key` stands for, given the fingerprint of the request now using it.
     pub fn key_target(&self, key: IdempotencyKey<'_>) -> Result<KeyTarget, StoreError> {
-        Ok(key_target(&lock(&self.reader), key)?)
+        self.watch(key_target(&lock(&self.reader), key).map_err(StoreError::from))
     }
 
     /// Inserts the jobs as accepted, in one transaction, together with the idempotency key.
     /// Returns [`KeyTarget::Free`] when they were inserted, otherwise what the key stood for
     /// (another request with the same key may have committed meanwhile), inserting nothing.
     pub fn insert_jobs(
+        &self,
+        jobs: &[NewJob],
+        batch_id: Option<&str>,
+        key: Option<IdempotencyKey<'_>>,
+    ) -> Result<KeyTarget, StoreError> {
+        let inserted = self.insert_jobs_unwatched(jobs, batch_id, key);
+        self.watch(inserted)
+    }
+
+    fn insert_jobs_unwatched(
         &self,
         jobs: &[NewJob],
         batch_id: Option<&str>,
@@ -256,6 +381,10 @@ impl Store {
             if target != KeyTarget::Free {
                 return Ok(target);
             }
+        }
+        // A replay is answered whatever the store's state; new jobs only when it can take them.
+        self.check_writable()?;
+        if let Some(key) = key {
             // A key whose jobs were deleted is free again.
             tx.execute("DELETE FROM idempotency_keys WHERE key = ?1", [key.key])?;
             let job_id = if batch_id.is_none() {
@@ -284,11 +413,34 @@ impl Store {
     }
 
     pub fn job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
-        Ok(job(&lock(&self.reader), id)?)
+        let found = job(&lock(&self.reader), id).map_err(StoreError::from);
+        let mut found = self.watch(found)?;
+        if let Some(record) = &mut found {
+            self.overlay(record);
+        }
+        Ok(found)
+    }
+
+    /// A job whose failure the disk refused reads as failed all the same.
+    fn overlay(&self, record: &mut JobRecord) {
+        if record.status.is_finished() {
+            return;
+        }
+        if let Some(reason) = self.pending_failure(&record.id) {
+            record.status = Status::Failed;
+            record.message = reason;
+        }
     }
 
     /// The jobs matching `filter`, oldest first, and how many match in all.
     pub fn list(&self, filter: &ListFilter) -> Result<(Vec<JobRecord>, u64), StoreError> {
+        let listed = self.list_unwatched(filter);
+        let (mut jobs, total) = self.watch(listed)?;
+        jobs.iter_mut().for_each(|record| self.overlay(record));
+        Ok((jobs, total))
+    }
+
+    fn list_unwatched(&self, filter: &ListFilter) -> Result<(Vec<JobRecord>, u64), StoreError> {
         let mut conditions = Vec::new();
         let mut values: Vec<String> = Vec::new();
         if !filter.statuses.is_empty() {
@@ -330,20 +482,22 @@ impl Store {
 
     /// The scenario of a job as stored at submission (JSON).
     pub fn scenario(&self, id: &str) -> Result<Option<String>, StoreError> {
-        Ok(lock(&self.reader)
+        let found = lock(&self.reader)
             .query_row("SELECT scenario FROM jobs WHERE id = ?1", [id], |row| {
                 row.get(0)
             })
-            .optional()?)
+            .optional();
+        self.watch(found.map_err(StoreError::from))
     }
 
     /// The result of a successful job (JSON).
     pub fn result(&self, id: &str) -> Result<Option<String>, StoreError> {
-        Ok(lock(&self.reader)
+        let found = lock(&self.reader)
             .query_row("SELECT body FROM results WHERE job_id = ?1", [id], |row| {
                 row.get(0)
             })
-            .optional()?)
+            .optional();
+        self.watch(found.map_err(StoreError::from))
     }
 
     /// accepted → running; false when the job is no longer accepted (dismissed meanwhile).
@@ -354,39 +508,32 @@ impl Store {
                  attempts = attempts + 1, message = 'running'
              WHERE id = ?1 AND status = 'accepted'",
             params![id, now],
-        )?;
-        Ok(changed == 1)
+        );
+        Ok(self.watch(changed.map_err(StoreError::from))? == 1)
     }
 
     /// Records the progress (0–100) of a running job.
     pub fn progress(&self, id: &str, progress: u8) -> Result<(), StoreError> {
-        lock(&self.writer).execute(
+        let written = lock(&self.writer).execute(
             "UPDATE jobs SET progress = ?2, updated_ms = ?3 WHERE id = ?1 AND status = 'running'",
             params![id, progress.min(100), now_ms()],
-        )?;
-        Ok(())
+        );
+        self.watch(written.map_err(StoreError::from)).map(drop)
     }
 
-    /// running → successful, with its result, in one transaction; false (and nothing stored)
-    /// when the job was dismissed meanwhile.
-    pub fn succeed(&self, id: &str, result: &str) -> Result<bool, StoreError> {
-        let now = now_ms();
+    /// running → successful, with its result, in one transaction. Nothing is stored when
+    /// the job was dismissed meanwhile ([`Stored::Dismissed`]), or when the result is over the
+    /// per-job limit, the quota's rest or the disk's free space ([`Stored::Refused`], the
+    /// job is left running for the caller to fail).
+    pub fn succeed(&self, id: &str, result: &str) -> Result<Stored, StoreError> {
         let mut connection = lock(&self.writer);
-        let tx = connection.transaction()?;
-        let changed = tx.execute(
-            "UPDATE jobs SET status = 'successful', progress = 100, finished_ms = ?2,
-                 updated_ms = ?2, message = 'finished'
-             WHERE id = ?1 AND status = 'running'",
-            params![id, now],
-        )?;
-        if changed == 1 {
-            tx.execute(
-                "INSERT OR REPLACE INTO results (job_id, body) VALUES (?1, ?2)",
-                params![id, result],
-            )?;
+        if let Some(reason) = self.refusal(&connection, result.len() as u64) {
+            return Ok(Stored::Refused(reason));
         }
-        tx.commit()?;
-        Ok(changed == 1)
+        let written = store_result(&mut connection, id, result);
+        self.after_result_write(&connection, result.len(), written.is_ok());
+        drop(connection);
+        self.watch(written.map_err(StoreError::from))
     }
 
     /// accepted or running → failed with `reason`.
@@ -396,13 +543,18 @@ impl Store {
             "UPDATE jobs SET status = 'failed', finished_ms = ?3, updated_ms = ?3, message = ?2
              WHERE id = ?1 AND status IN ('accepted', 'running')",
             params![id, reason, now],
-        )?;
-        Ok(changed == 1)
+        );
+        Ok(self.watch(changed.map_err(StoreError::from))? == 1)
     }
 
     /// accepted or running → dismissed. Returns the status the job had, or `None` when there is
     /// no such job; a finished job is left as it is (its status is returned).
     pub fn dismiss(&self, id: &str) -> Result<Option<Status>, StoreError> {
+        let dismissed = self.dismiss_unwatched(id);
+        self.watch(dismissed)
+    }
+
+    fn dismiss_unwatched(&self, id: &str) -> Result<Option<Status>, StoreError> {
         let now = now_ms();
         let mut connection = lock(&self.writer);
         let tx = connection.transaction()?;
@@ -422,24 +574,32 @@ impl Store {
     /// running → accepted, for a job interrupted by a graceful shutdown (not counted as an
     /// attempt).
     pub fn requeue(&self, id: &str) -> Result<(), StoreError> {
-        lock(&self.writer).execute(
+        let written = lock(&self.writer).execute(
             "UPDATE jobs SET status = 'accepted', started_ms = NULL, progress = 0,
                  attempts = MAX(attempts - 1, 0), updated_ms = ?2,
                  message = 'queued again after a shutdown'
              WHERE id = ?1 AND status = 'running'",
             params![id, now_ms()],
-        )?;
-        Ok(())
+        );
+        self.watch(written.map_err(StoreError::from)).map(drop)
     }
 
-    /// Deletes a job, its result and the idempotency keys that point at it.
+    /// Deletes a job, its result and the idempotency keys that point at it, and gives the
+    /// space back to the disk.
     pub fn delete(&self, id: &str) -> Result<bool, StoreError> {
         let mut connection = lock(&self.writer);
-        let tx = connection.transaction()?;
-        tx.execute("DELETE FROM idempotency_keys WHERE job_id = ?1", [id])?;
-        let changed = tx.execute("DELETE FROM jobs WHERE id = ?1", [id])?;
-        tx.commit()?;
-        Ok(changed == 1)
+        let deleted = (|| {
+            let tx = connection.transaction()?;
+            tx.execute("DELETE FROM idempotency_keys WHERE job_id = ?1", [id])?;
+            let changed = tx.execute("DELETE FROM jobs WHERE id = ?1", [id])?;
+            tx.commit()?;
+            Ok(changed == 1)
+        })();
+        if deleted.is_ok() {
+            self.after_delete(&connection);
+        }
+        drop(connection);
+        self.watch(deleted)
     }
 
     /// Start-up: the jobs left running by a process that died are run again from scratch
@@ -447,6 +607,11 @@ impl Store {
     /// which case they are marked failed with the reason. Returns every accepted job, oldest
     /// first, for the queue.
     pub fn recover(&self, max_attempts: u32) -> Result<Recovery, StoreError> {
+        let recovered = self.recover_unwatched(max_attempts);
+        self.watch(recovered)
+    }
+
+    fn recover_unwatched(&self, max_attempts: u32) -> Result<Recovery, StoreError> {
         let now = now_ms();
         let mut connection = lock(&self.writer);
         let tx = connection.transaction()?;
@@ -480,22 +645,54 @@ impl Store {
     }
 
     /// Deletes the jobs finished before `cutoff_ms` (with their results) and the idempotency
-    /// keys created before it. Returns the number of jobs deleted.
+    /// keys created before it, and gives the space back to the disk. Returns the number of
+    /// jobs deleted.
     pub fn purge_finished_before(&self, cutoff_ms: i64) -> Result<usize, StoreError> {
         let mut connection = lock(&self.writer);
-        let tx = connection.transaction()?;
-        let deleted = tx.execute(
-            "DELETE FROM jobs WHERE status IN ('successful', 'failed', 'dismissed')
-                 AND finished_ms < ?1",
-            [cutoff_ms],
-        )?;
-        tx.execute(
-            "DELETE FROM idempotency_keys WHERE created_ms < ?1",
-            [cutoff_ms],
-        )?;
-        tx.commit()?;
-        Ok(deleted)
+        let purged = (|| {
+            let tx = connection.transaction()?;
+            let deleted = tx.execute(
+                "DELETE FROM jobs WHERE status IN ('successful', 'failed', 'dismissed')
+                     AND finished_ms < ?1",
+                [cutoff_ms],
+            )?;
+            tx.execute(
+                "DELETE FROM idempotency_keys WHERE created_ms < ?1",
+                [cutoff_ms],
+            )?;
+            tx.commit()?;
+            Ok(deleted)
+        })();
+        if matches!(purged, Ok(n) if n > 0) {
+            self.after_delete(&connection);
+        }
+        drop(connection);
+        self.watch(purged)
     }
+}
+
+/// running → successful with its result, in one transaction.
+fn store_result(connection: &mut Connection, id: &str, result: &str) -> rusqlite::Result<Stored> {
+    let now = now_ms();
+    let tx = connection.transaction()?;
+    let changed = tx.execute(
+        "UPDATE jobs SET status = 'successful', progress = 100, finished_ms = ?2,
+             updated_ms = ?2, message = 'finished'
+         WHERE id = ?1 AND status = 'running'",
+        params![id, now],
+    )?;
+    if changed == 1 {
+        tx.execute(
+            "INSERT OR REPLACE INTO results (job_id, body) VALUES (?1, ?2)",
+            params![id, result],
+        )?;
+    }
+    tx.commit()?;
+    Ok(if changed == 1 {
+        Stored::Stored
+    } else {
+        Stored::Dismissed
+    })
 }
 
 fn job(connection: &Connection, id: &str) -> rusqlite::Result<Option<JobRecord>> {
@@ -572,7 +769,7 @@ mod tests {
         assert!(!store.start("a").unwrap(), "a job starts once");
         store.progress("a", 40).unwrap();
         assert_eq!(store.job("a").unwrap().unwrap().progress, 40);
-        assert!(store.succeed("a", "{\"x\":1}").unwrap());
+        assert_eq!(store.succeed("a", "{\"x\":1}").unwrap(), Stored::Stored);
         let job = store.job("a").unwrap().unwrap();
         assert_eq!((job.status, job.progress), (Status::Successful, 100));
         assert_eq!(store.result("a").unwrap().as_deref(), Some("{\"x\":1}"));
@@ -585,7 +782,7 @@ mod tests {
         store.insert_jobs(&[new_job("a")], None, None).unwrap();
         store.start("a").unwrap();
         assert_eq!(store.dismiss("a").unwrap(), Some(Status::Running));
-        assert!(!store.succeed("a", "{}").unwrap());
+        assert_eq!(store.succeed("a", "{}").unwrap(), Stored::Dismissed);
         assert_eq!(store.result("a").unwrap(), None);
         assert_eq!(store.job("a").unwrap().unwrap().status, Status::Dismissed);
         std::fs::remove_dir_all(dir).ok();
@@ -633,6 +830,82 @@ mod tests {
         let a = store.job("a").unwrap().unwrap();
         assert_eq!(a.status, Status::Failed);
         assert!(a.message.contains("2 times"), "{}", a.message);
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn a_store_made_without_incremental_vacuum_gets_it_and_keeps_its_jobs() {
+        let dir = std::env::temp_dir().join(format!("agrivib-store-old-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        {
+            let old = Connection::open(dir.join(DATABASE_FILE)).unwrap();
+            old.pragma_update(None, "journal_mode", "WAL").unwrap();
+            old.execute_batch(SCHEMA).unwrap();
+            old.execute(
+                "INSERT INTO jobs (id, process_id, scenario, status, created_ms, updated_ms)
+                 VALUES ('old', 'scenario', '{}', 'successful', 1, 1)",
+                [],
+            )
+            .unwrap();
+            let mode: i64 = old
+                .query_row("PRAGMA auto_vacuum", [], |r| r.get(0))
+                .unwrap();
+            assert_eq!(mode, 0);
+        }
+        let store = Store::open(&dir).unwrap();
+        let mode: i64 = lock(&store.writer)
+            .query_row("PRAGMA auto_vacuum", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(mode, 2, "incremental");
+        assert_eq!(
+            store.job("old").unwrap().unwrap().status,
+            Status::Successful
+        );
+        drop(store);
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn results_over_the_limit_or_the_quota_are_refused_and_a_delete_ends_full() {
+        let dir = std::env::temp_dir().join(format!("agrivib-store-quota-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let limits = StoreLimits {
+            max_store_bytes: 400_000,
+            max_result_bytes: 200_000,
+        };
+        let store = Store::open_with(&dir, limits).unwrap();
+        let jobs: Vec<NewJob> = ["a", "b", "c", "d"].iter().map(|id| new_job(id)).collect();
+        store.insert_jobs(&jobs, None, None).unwrap();
+        for id in ["a", "b", "c"] {
+            store.start(id).unwrap();
+        }
+        match store.succeed("a", &"x".repeat(250_000)).unwrap() {
+            Stored::Refused(reason) => assert!(reason.contains("per-job limit"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            store.condition(),
+            None,
+            "one large result does not fill the store"
+        );
+        assert_eq!(
+            store.succeed("b", &"y".repeat(190_000)).unwrap(),
+            Stored::Stored
+        );
+        match store.succeed("c", &"z".repeat(190_000)).unwrap() {
+            Stored::Refused(reason) => assert!(reason.contains("the store is full"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(store.condition(), Some(space::Condition::Full(_))));
+        assert!(matches!(
+            store.insert_jobs(&[new_job("e")], None, None),
+            Err(StoreError::Full(_))
+        ));
+        let used = store.usage().unwrap().used_bytes;
+        assert!(store.delete("b").unwrap());
+        assert_eq!(store.condition(), None);
+        assert!(store.usage().unwrap().used_bytes < used - 150_000);
+        drop(store);
         std::fs::remove_dir_all(dir).ok();
     }
 
