@@ -1,0 +1,178 @@
+//! Values through the packaged binary: non-finite and invalid values refused with the variable
+//! named, batches atomic, typed and calculated parameters, outputs feeding the inputs through.
+
+mod fmu_support;
+
+use agrivib_model::state_space::{Input, INPUT_COUNT};
+use agrivib_model::{Parameters, Simulator};
+use agrivib_tests::fmi::{ERROR, OK};
+use fmu_support::*;
+use std::ffi::CString;
+use std::ptr;
+
+// ---- values ----------------------------------------------------------------------------
+
+#[test]
+fn nan_and_infinite_values_are_refused_with_the_variable_named() {
+    for (phase, name, value) in [
+        ("step", "z_road_3", f64::NAN),
+        ("step", "F_engine", f64::NEG_INFINITY),
+        ("init", "K7", f64::NAN),
+        ("init", "v_road_2", f64::INFINITY),
+    ] {
+        let i = instance("nan");
+        if phase == "step" {
+            i.initialize(0.0, None, &[]);
+        } else {
+            assert_eq!(i.enter_initialization(), OK);
+        }
+        assert_eq!(
+            i.set_reals(&[i.vr(name)], &[value]),
+            ERROR,
+            "{name} = {value}"
+        );
+        assert!(
+            i.callbacks.logged(&[name]),
+            "{name}: {:?}",
+            i.callbacks.messages()
+        );
+    }
+    let i = running(&[]);
+    assert_eq!(
+        i.set_derivatives(&[i.vr("F_engine")], &[1], &[f64::NAN]),
+        ERROR
+    );
+    assert!(i.callbacks.logged(&["F_engine"]));
+    let i = running(&[]);
+    assert_eq!(i.step(f64::NAN, 0.1), ERROR);
+    let i = running(&[]);
+    assert_eq!(i.step(0.0, f64::NAN), ERROR);
+}
+
+#[test]
+fn invalid_parameters_are_refused_with_the_parameter_and_value_named() {
+    // a value that breaks its own rule: refused at the set
+    for (name, value, shown) in [
+        ("K1", 0.0, "`K1` = 0"),
+        ("C7", -5.0, "`C7` = -5"),
+        ("engine_cylinders", 0.0, "`engine_cylinders` = 0"),
+        ("road_grade", 9.0, "`road_grade` = 9"),
+    ] {
+        let i = instance("bad");
+        assert_eq!(i.enter_initialization(), OK);
+        assert_eq!(i.set_parameter(name, value), ERROR, "{name} = {value}");
+        assert!(
+            i.callbacks.logged(&[shown]),
+            "{name}: {:?}",
+            i.callbacks.messages()
+        );
+    }
+    // rules between parameters: refused at fmi2ExitInitializationMode
+    for (settings, shown) in [
+        (
+            vec![("road_n_min", 2.0), ("road_n_max", 1.0)],
+            "`road_n_max` = 1",
+        ),
+        (vec![("road_grade", 4.0), ("speed", 0.0)], "`speed` = 0"),
+    ] {
+        let i = instance("bad");
+        assert_eq!(i.enter_initialization(), OK);
+        for (name, value) in &settings {
+            assert_eq!(i.set_parameter(name, *value), OK);
+        }
+        assert_eq!(i.exit_initialization(), ERROR);
+        assert!(
+            i.callbacks.logged(&["fmi2ExitInitializationMode", shown]),
+            "{:?}",
+            i.callbacks.messages()
+        );
+        // fixed after reset
+        assert_eq!(i.reset(), OK);
+        i.initialize(0.0, None, &[]);
+    }
+    // a fixed parameter after initialisation, a calculated parameter, an output: not settable
+    for name in ["K1", "f_n_1", "a_cab"] {
+        let i = running(&[]);
+        assert_eq!(i.set_reals(&[i.vr(name)], &[1.0]), ERROR, "{name}");
+        assert!(i.callbacks.logged(&[name]));
+    }
+    // the wrong type, an unknown reference
+    let i = running(&[]);
+    let vr = [i.vr("F_engine")];
+    assert_eq!(
+        unsafe { (lib().f.set_integer)(i.c, vr.as_ptr(), 1, &1) },
+        ERROR
+    );
+    let i = running(&[]);
+    assert_eq!(i.get_reals(&[999_999]), Err(ERROR));
+    assert!(i.callbacks.logged(&["999999"]));
+    let i = running(&[]);
+    let text = CString::new("x").unwrap();
+    unsafe {
+        assert_eq!((lib().f.set_string)(i.c, ptr::null(), 0, ptr::null()), OK);
+        assert_eq!(
+            (lib().f.set_string)(i.c, vr.as_ptr(), 1, &text.as_ptr()),
+            ERROR
+        );
+    }
+}
+
+#[test]
+fn a_batch_with_one_bad_value_changes_nothing() {
+    let i = instance("batch");
+    assert_eq!(i.enter_initialization(), OK);
+    let vrs = [i.vr("K1"), i.vr("K2")];
+    assert_eq!(i.set_reals(&vrs, &[5e5, -1.0]), ERROR);
+    // in the error state values can still be read: K1 kept its value
+    assert_eq!(i.get("K1"), 400e3);
+}
+
+#[test]
+fn typed_parameters_and_calculated_parameters() {
+    let i = instance("typed");
+    assert_eq!(i.enter_initialization(), OK);
+    // defaults readable in initialization mode, with the calculated parameters
+    assert_eq!(i.get_integer("road_grade"), Ok(0));
+    assert_eq!(i.get_integer("road_seed"), Ok(1));
+    assert_eq!(i.get_boolean("motor_excitation"), Ok(0));
+    assert!((i.get("engine_frequency") - 37.5).abs() < 1e-12);
+    assert!((i.get("motor_frequency") - 120.0).abs() < 1e-12);
+    let spec = [
+        1.519, 1.992, 3.515, 3.856, 6.528, 6.528, 8.022, 8.136, 8.665, 10.29, 12.05,
+    ];
+    for (k, f) in spec.iter().enumerate() {
+        let got = i.get(&format!("f_n_{}", k + 1));
+        assert!((got - f).abs() < 6e-3, "f_n_{}: {got} vs {f}", k + 1);
+    }
+    assert_eq!(i.set_parameter("road_grade", 4.0), OK);
+    assert_eq!(i.set_parameter("engine_excitation", 1.0), OK);
+    assert_eq!(i.set_parameter("engine_speed", 2000.0), OK);
+    assert_eq!(i.set_parameter("road_seed", 12345.0), OK);
+    assert!((i.get("engine_frequency") - 50.0).abs() < 1e-12);
+    assert_eq!(i.exit_initialization(), OK);
+    assert_eq!(i.get_integer("road_grade"), Ok(4));
+    assert_eq!(i.get_integer("road_seed"), Ok(12345));
+    assert_eq!(i.get_boolean("engine_excitation"), Ok(1));
+    assert!((i.get("engine_frequency") - 50.0).abs() < 1e-12);
+    // types are checked: road_grade is not a Real
+    assert_eq!(i.get_reals(&[i.vr("road_grade")]), Err(ERROR));
+}
+
+#[test]
+fn outputs_feed_the_inputs_through_at_once() {
+    let i = running(&[]);
+    i.step_ok(0.0, 0.1);
+    let before = outputs_of(&i);
+    let vrs = input_vrs();
+    let u: Vec<f64> = (0..INPUT_COUNT)
+        .map(|k| 1e-3 * (k as f64 + 1.0) + if k >= 12 { 500.0 } else { 0.0 })
+        .collect();
+    assert_eq!(i.set_reals(&vrs, &u), OK);
+    let after = outputs_of(&i);
+    let mut sim = Simulator::new(model(&Parameters::default()));
+    sim.step(0.1, &Input::zeros(), &Input::zeros()).unwrap();
+    assert_eq!(sim.outputs(&Input::zeros()), before);
+    assert_eq!(sim.outputs(&Input::from_column_slice(&u)), after);
+    assert_ne!(before[0], after[0], "a_cab does not feel the inputs");
+    assert_eq!(i.get_reals(&vrs).unwrap(), u);
+}
