@@ -1,6 +1,9 @@
 # Builds the FMU natively on Linux, Windows and macOS and merges the binaries into one
-# AgriVehicle11Dof.fmu (cargo xtask fmu --merge checks that every modelDescription.xml is the
+# AgriVehicle11Dof.fmu (cargo xtask merge checks that every modelDescription.xml is the
 # same). The Linux job also runs the FMU's suites.
+#
+# Not run by this project's CI (.ci/run, Linux only): the Windows and macOS jobs have never
+# run. FMI 2.0's darwin64 is x86_64 macOS, hence an Intel runner (macos-14 is arm64).
 name: fmu
 
 on:
@@ -19,7 +22,7 @@ jobs:
             platform: linux64
           - os: windows-2022
             platform: win64
-          - os: macos-14
+          - os: macos-15-intel
             platform: darwin64
     runs-on: ${{ matrix.os }}
     timeout-minutes: 45
@@ -35,7 +38,8 @@ jobs:
           python -m venv .venv
           if [ -x .venv/Scripts/python.exe ]; then PY=.venv/Scripts/python.exe; else PY=.venv/bin/python; fi
           $PY -m pip install -r tests/python/requirements.txt
-          echo "AGRIVIB_XTASK_PYTHON=$PWD/$PY" >> "$GITHUB_ENV"
+          # the interpreter's own path: a native path on Windows too (bash's $PWD is /d/a/...)
+          echo "AGRIVIB_XTASK_PYTHON=$($PY -c 'import sys; print(sys.executable)')" >> "$GITHUB_ENV"
       - name: Package
         run: cargo xtask fmu
       - name: FMU suites (Linux)
@@ -45,6 +49,12 @@ jobs:
         with:
           name: fmu-${{ matrix.platform }}
           path: target/fmu/AgriVehicle11Dof.fmu
+      - name: Debug info of the linux64 binary (kept beside it, linked by .gnu_debuglink)
+        if: matrix.platform == 'linux64'
+        uses: actions/upload-artifact@v4
+        with:
+          name: AgriVehicle11Dof-linux64-debug
+          path: target/fmu/AgriVehicle11Dof.debug
 
   merge:
     needs: build

@@ -10,7 +10,7 @@
   solutions of the same held inputs; the bound is far above rounding and far below one step
   of input delay, ~1e-2).
 
-Not covered here: a second importer (the Reference FMUs' fmusim needs its sources and cmake).
+The second importer, libcosim, re-simulates the same package in test_fmu_libcosim.py.
 """
 
 from __future__ import annotations
