@@ -7,6 +7,14 @@
 //! and a stored job always has a place. The store stays the truth: a worker starts a job only
 //! if the store moves it from accepted to running, and a cancelled job's late result is
 //! refused by the store.
+//!
+//! Stopping a running job does not wait for the engine: the engine polls its progress callback
+//! (which reads the job's stop flag) every so often of work, so a worker stops at its next
+//! check, but the job's record moves at once. A watchdog thread fails a job whose time limit
+//! has passed the moment it passes (within [`WATCHDOG_TICK`]); DELETE dismisses it in the store
+//! at once; a shutdown waits at most its budget for the workers and hands every job still
+//! running back to accepted. A worker that finishes after that finds its job no longer
+//! running, and the store refuses its result.
 
 use crate::store::{Status, Store};
 use agrivib_scenarios::{run, RunError, Scenario};
@@ -26,6 +34,8 @@ pub const DEFAULT_JOB_TIME_LIMIT_S: u64 = 300;
 pub const MAX_RUN_ATTEMPTS: u32 = 2;
 /// Shortest time between two progress writes of one job to the store.
 pub const PROGRESS_WRITE_INTERVAL: Duration = Duration::from_millis(250);
+/// How often the watchdog looks for jobs past their time limit.
+pub const WATCHDOG_TICK: Duration = Duration::from_millis(20);
 /// Bounds of the `Retry-After` a full queue answers, s.
 const RETRY_AFTER_RANGE_S: (u64, u64) = (1, 60);
 /// The run time assumed before any job has finished, ms.
@@ -62,6 +72,14 @@ impl Default for QueueSettings {
 const KEEP_RUNNING: u8 = 0;
 const STOP_CANCELLED: u8 = 1;
 const STOP_SHUTDOWN: u8 = 2;
+const STOP_TIMED_OUT: u8 = 3;
+
+/// A job a worker is running: its stop flag and when its time is up.
+struct Running {
+    flag: Arc<AtomicU8>,
+    /// `None` until the store has moved the job to running.
+    deadline: Option<Instant>,
+}
 
 struct Waiting {
     id: String,
@@ -99,9 +117,10 @@ pub struct Queue {
     settings: QueueSettings,
     state: Mutex<State>,
     wake: Condvar,
-    running: Mutex<HashMap<String, Arc<AtomicU8>>>,
+    running: Mutex<HashMap<String, Running>>,
     mean_run_ms: AtomicU64,
     workers: Mutex<Vec<JoinHandle<()>>>,
+    watchdog: Mutex<Option<JoinHandle<()>>>,
 }
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -178,6 +197,7 @@ impl Queue {
             running: Mutex::new(HashMap::new()),
             mean_run_ms: AtomicU64::new(INITIAL_MEAN_RUN_MS),
             workers: Mutex::new(Vec::new()),
+            watchdog: Mutex::new(None),
         });
         let handles = (0..queue.settings.workers)
             .map(|i| {
@@ -189,6 +209,14 @@ impl Queue {
             })
             .collect();
         *lock(&queue.workers) = handles;
+        let watchdog = {
+            let queue = Arc::clone(&queue);
+            std::thread::Builder::new()
+                .name("agrivib-watchdog".into())
+                .spawn(move || queue.watch_time_limits())
+                .expect("spawn the watchdog thread")
+        };
+        *lock(&queue.watchdog) = Some(watchdog);
         Ok(queue)
     }
 
@@ -223,8 +251,8 @@ impl Queue {
         match before {
             Status::Accepted => lock(&self.state).waiting.retain(|w| w.id != id),
             Status::Running => {
-                if let Some(flag) = lock(&self.running).get(id) {
-                    flag.store(STOP_CANCELLED, Ordering::SeqCst);
+                if let Some(job) = lock(&self.running).get(id) {
+                    job.flag.store(STOP_CANCELLED, Ordering::SeqCst);
                 }
             }
             _ => {}
@@ -241,18 +269,80 @@ impl Queue {
         }
     }
 
-    /// Stops the workers: running jobs are stopped and put back to accepted; waiting jobs stay
-    /// accepted in the store for the next start.
-    pub fn shutdown(&self) {
+    /// Stops the workers within `budget`: running jobs are asked to stop and put back to
+    /// accepted; waiting jobs stay accepted in the store for the next start. A worker still
+    /// computing when the budget is spent is left behind (the process is about to exit): its
+    /// job is handed back here, and its late result is refused by the store.
+    pub fn shutdown(&self, budget: Duration) {
+        let deadline = Instant::now() + budget;
         lock(&self.state).stopping = true;
         self.wake.notify_all();
-        for flag in lock(&self.running).values() {
-            flag.store(STOP_SHUTDOWN, Ordering::SeqCst);
+        for job in lock(&self.running).values() {
+            // A job already cancelled or timed out keeps that outcome.
+            let _ = job.flag.compare_exchange(
+                KEEP_RUNNING,
+                STOP_SHUTDOWN,
+                Ordering::SeqCst,
+                Ordering::SeqCst,
+            );
         }
-        let handles = std::mem::take(&mut *lock(&self.workers));
-        for handle in handles {
+        let mut handles = std::mem::take(&mut *lock(&self.workers));
+        handles.extend(lock(&self.watchdog).take());
+        while Instant::now() < deadline && handles.iter().any(|h| !h.is_finished()) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let (finished, left): (Vec<_>, Vec<_>) = handles.into_iter().partition(|h| h.is_finished());
+        for handle in finished {
             handle.join().ok();
         }
+        if !left.is_empty() {
+            let ids: Vec<String> = lock(&self.running).keys().cloned().collect();
+            for id in &ids {
+                if let Err(e) = self.store.requeue(id) {
+                    eprintln!("agrivib: job {id}: could not hand it back: {e}");
+                }
+            }
+            eprintln!(
+                "agrivib: {} jobs still computing after {} ms; handed back to accepted",
+                ids.len(),
+                budget.as_millis()
+            );
+        }
+    }
+
+    /// Fails every running job whose time limit has passed, until the queue stops.
+    fn watch_time_limits(&self) {
+        while !lock(&self.state).stopping {
+            std::thread::sleep(WATCHDOG_TICK);
+            let now = Instant::now();
+            let late: Vec<String> = lock(&self.running)
+                .iter()
+                .filter(|(_, job)| job.deadline.is_some_and(|d| now >= d))
+                .filter(|(_, job)| {
+                    job.flag
+                        .compare_exchange(
+                            KEEP_RUNNING,
+                            STOP_TIMED_OUT,
+                            Ordering::SeqCst,
+                            Ordering::SeqCst,
+                        )
+                        .is_ok()
+                })
+                .map(|(id, _)| id.clone())
+                .collect();
+            for id in late {
+                if let Err(e) = self.store.fail(&id, &self.time_limit_reason()) {
+                    eprintln!("agrivib: job {id}: {e}");
+                }
+            }
+        }
+    }
+
+    fn time_limit_reason(&self) -> String {
+        format!(
+            "the job exceeded its time limit of {} s",
+            self.settings.job_time_limit.as_secs_f64()
+        )
     }
 
     fn work(&self) {
@@ -275,7 +365,13 @@ impl Queue {
             let flag = Arc::new(AtomicU8::new(KEEP_RUNNING));
             // Registered before the store moves the job to running, so that a cancel that sees
             // it running always finds the flag.
-            lock(&self.running).insert(next.id.clone(), Arc::clone(&flag));
+            lock(&self.running).insert(
+                next.id.clone(),
+                Running {
+                    flag: Arc::clone(&flag),
+                    deadline: None,
+                },
+            );
             if lock(&self.state).stopping {
                 // Shutting down: the job stays accepted in the store for the next start.
                 lock(&self.running).remove(&next.id);
@@ -303,9 +399,10 @@ impl Queue {
                 }
             },
         };
-        let limit = self.settings.job_time_limit;
         let started = Instant::now();
-        let mut timed_out = false;
+        if let Some(job) = lock(&self.running).get_mut(id) {
+            job.deadline = Some(started + self.settings.job_time_limit);
+        }
         let mut last_write = started;
         let mut last_progress = 0u8;
         let store = &self.store;
@@ -315,10 +412,6 @@ impl Queue {
                     return false;
                 }
                 let now = Instant::now();
-                if now.duration_since(started) > limit {
-                    timed_out = true;
-                    return false;
-                }
                 let progress = (fraction * 100.0).clamp(0.0, 100.0) as u8;
                 if progress > last_progress
                     && now.duration_since(last_write) >= PROGRESS_WRITE_INTERVAL
@@ -345,18 +438,10 @@ impl Queue {
                     )?;
                 }
             },
+            // Dismissed or failed in the store already by whoever set the flag.
             Ok(Err(RunError::Cancelled)) => match flag.load(Ordering::SeqCst) {
-                STOP_CANCELLED => {} // the store has it dismissed already
+                STOP_CANCELLED | STOP_TIMED_OUT => {}
                 STOP_SHUTDOWN => self.store.requeue(id)?,
-                _ if timed_out => {
-                    self.store.fail(
-                        id,
-                        &format!(
-                            "the job exceeded its time limit of {} s",
-                            limit.as_secs_f64()
-                        ),
-                    )?;
-                }
                 _ => {
                     self.store.fail(id, "the run stopped without finishing")?;
                 }

@@ -1,7 +1,16 @@
 //! `agrivib serve`: its options, and the service's life: open the store, recover the jobs of
 //! the last run, listen, serve until SIGINT or SIGTERM, stop the workers (running jobs go
 //! back to accepted for the next start).
+//!
+//! A shutdown takes at most [`SHUTDOWN_BUDGET`]: the connections get [`conn::DRAIN_BUDGET`]
+//! to finish their requests in flight while, at the same time, the workers get the budget to
+//! stop (the engine looks at its stop flag every so often of work); a job still computing then
+//! is handed back to accepted, to run again at the next start, and the process exits.
 
+use crate::http::conn::{
+    self, ConnectionSettings, DEFAULT_HEADER_TIMEOUT_S, DEFAULT_IDLE_TIMEOUT_S,
+    DEFAULT_MAX_CONNECTIONS,
+};
 use crate::http::limits::HEALTH_PATH;
 use crate::http::{router, App};
 use crate::queue::{Queue, QueueSettings, DEFAULT_JOB_TIME_LIMIT_S, DEFAULT_QUEUE_CAPACITY};
@@ -23,6 +32,10 @@ pub const TOKEN_ENV: &str = "AGRIVIB_TOKEN";
 pub const DEFAULT_RETENTION_H: u64 = 7 * 24;
 /// How often finished jobs past their retention are deleted.
 const RETENTION_SWEEP_INTERVAL: Duration = Duration::from_secs(600);
+/// The longest a shutdown waits for the workers to stop (the process then exits).
+pub const SHUTDOWN_BUDGET: Duration = Duration::from_millis(1500);
+/// The longest the runtime waits for its blocking tasks (store calls) once serving stopped.
+const RUNTIME_SHUTDOWN: Duration = Duration::from_millis(200);
 
 /// The options of `agrivib serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -51,6 +64,19 @@ pub struct ServeOptions {
     #[arg(long, value_name = "H", default_value_t = DEFAULT_RETENTION_H,
           value_parser = clap::value_parser!(u64).range(0..=100 * 365 * 24))]
     pub retention_h: u64,
+    /// A request head must arrive whole within this, s (then 408, or a quiet close if no byte came)
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_HEADER_TIMEOUT_S,
+          value_parser = clap::value_parser!(u64).range(1..=3600))]
+    pub header_timeout_s: u64,
+    /// A kept-alive connection without a request (or a stalled body) is closed after this, s
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_IDLE_TIMEOUT_S,
+          value_parser = clap::value_parser!(u64).range(1..=24 * 3600))]
+    pub idle_timeout_s: u64,
+    /// Open connections at most (also kept 64 below the descriptor limit); beyond it new
+    /// ones wait in the backlog
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_CONNECTIONS,
+          value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub max_connections: u32,
 }
 
 fn non_empty(text: &str) -> Result<String, String> {
@@ -70,6 +96,15 @@ impl ServeOptions {
                 .map_or_else(QueueSettings::default_workers, usize::from),
             capacity: self.queue_capacity as usize,
             job_time_limit: Duration::from_secs(self.job_timeout_s),
+        }
+    }
+
+    /// The connections' limits and timeouts from these options.
+    pub fn connections(&self) -> ConnectionSettings {
+        ConnectionSettings {
+            header_timeout: Duration::from_secs(self.header_timeout_s),
+            idle_timeout: Duration::from_secs(self.idle_timeout_s),
+            max_connections: self.max_connections as usize,
         }
     }
 }
@@ -104,13 +139,38 @@ pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
         if options.retention_h > 0 {
             tokio::spawn(retention_sweeper(Arc::clone(&store), options.retention_h));
         }
-        axum::serve(listener, router(app))
-            .with_graceful_shutdown(shutdown_signal())
-            .await
-            .context("serve")
+        serve_until_signal(listener, router(app), options.connections(), &queue).await;
+        anyhow::Ok(())
     });
-    queue.shutdown();
+    runtime.shutdown_timeout(RUNTIME_SHUTDOWN);
+    if served.is_err() {
+        queue.shutdown(SHUTDOWN_BUDGET);
+    }
     served
+}
+
+/// Serves until SIGINT or SIGTERM, then drains the connections and stops the workers at the
+/// same time, within [`SHUTDOWN_BUDGET`].
+async fn serve_until_signal(
+    listener: tokio::net::TcpListener,
+    router: axum::Router,
+    settings: ConnectionSettings,
+    queue: &Arc<Queue>,
+) {
+    let (signalled, signal) = tokio::sync::oneshot::channel::<()>();
+    let stopping_queue = Arc::clone(queue);
+    let stop_workers = async move {
+        if signal.await.is_ok() {
+            tokio::task::spawn_blocking(move || stopping_queue.shutdown(SHUTDOWN_BUDGET))
+                .await
+                .ok();
+        }
+    };
+    let serve = conn::serve_connections(listener, router, settings, async move {
+        shutdown_signal().await;
+        signalled.send(()).ok();
+    });
+    tokio::join!(serve, stop_workers);
 }
 
 /// Deletes finished jobs past their retention, at start and then periodically.

@@ -6,7 +6,9 @@
 //! - [`documents`]: the answers as types (status, lists, batches, health, model);
 //! - [`jobs`]: submit, list, follow, cancel, results, plots, CSV;
 //! - [`catalog`]: presets, model, schemas, OpenAPI, health;
-//! - [`openapi`]: the OpenAPI 3.1 document, from the same types and [`limits`].
+//! - [`openapi`]: the OpenAPI 3.1 document, from the same types and [`limits`];
+//! - [`conn`]: the accept loop, connection limit and timeouts, and the request heads read
+//!   (and refused as problem+json) before hyper sees them.
 //!
 //! Handlers stay on the async runtime only for parsing and answering; store calls go through
 //! `spawn_blocking` and scenario runs through the [`Queue`]'s worker threads. The handlers
@@ -15,6 +17,7 @@
 pub mod auth;
 pub mod body;
 pub mod catalog;
+pub mod conn;
 pub mod documents;
 pub mod jobs;
 pub mod limits;
