@@ -3,6 +3,17 @@
 //! peaks at 660 MB (the histories, and the Wk weighting's FFT of 2^23 points); 16.7 M road
 //! sub-steps ([`MAX_SUBSTEPS`]) take about 12 s of CPU. So a job at any limit stays within
 //! about a minute.
+//!
+//! Beyond these per-field limits, every job's cost is estimated before it is accepted
+//! ([`Scenario::work`], the work model at the end of this file): its CPU time from its samples,
+//! sub-steps, outputs, FFT sizes and spectral bins, and its result's size from its PSD bins
+//! and time series; a job over [`MAX_JOB_CPU_S`] or [`MAX_RESULT_BYTES`], or a batch over
+//! [`MAX_BATCH_CPU_S`] or [`MAX_BATCH_RESULT_BYTES`], is refused naming the field to change.
+
+use crate::document::{Kind, Method, Scenario, SeriesFormat};
+use agrivib_model::analysis::wk_padded_length;
+use agrivib_model::simulation::substep_count;
+use agrivib_model::{output_index, output_table};
 
 /// Longest simulated duration, s (an hour of driving).
 pub const MAX_DURATION_S: f64 = 3600.0;
@@ -61,3 +72,161 @@ pub const DEFAULT_DURATION_S: f64 = 60.0;
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 2560.0;
 /// Default outputs: the paper's four measurement points (Table 1).
 pub const DEFAULT_OUTPUTS: [&str; 4] = ["a_cab", "a_susp_fl", "a_rear_frame", "a_motor_fl"];
+
+// ---------------------------------------------------------------------------------------------
+// The work model: what a job costs, estimated from its scenario before it is accepted.
+
+/// CPU time of one job, at most, s, as [`Scenario::work`] estimates it on the reference
+/// machine: the paper's 1600 s averaging at 2560 Hz with its four outputs (about 13 s) fits,
+/// and the default job time limit of 300 s leaves a factor of 15 for a slower or loaded
+/// machine (this one, shared by four builds, ran jobs at a sixth of its speed).
+pub const MAX_JOB_CPU_S: f64 = 20.0;
+/// Size of one job's result JSON, at most, bytes (an estimate from above).
+pub const MAX_RESULT_BYTES: f64 = 64.0 * 1024.0 * 1024.0;
+/// Estimated CPU time of all the jobs of one batch, at most, s.
+pub const MAX_BATCH_CPU_S: f64 = 30.0 * MAX_JOB_CPU_S;
+/// Estimated result size of all the jobs of one batch, at most, bytes.
+pub const MAX_BATCH_RESULT_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
+
+// The per-unit costs, measured on the reference machine (the 2-core x86-64 box the project
+// is built on, December 2026) as CPU seconds of `agrivib run` (user time from
+// `/usr/bin/time`, split between build, simulation and analysis in the proportions of the
+// result's `timings`), rounded up. The runs, 2560 Hz unless said:
+//   A 1600 s random road, a_cab (an acceleration: Welch and the Wk weighting);
+//   B 1600 s, z_a (Welch only);  C 1600 s, the four default accelerations;
+//   D 1600 s, four non-accelerations;  E spectral at 10240 Hz with 100 s segments (524 289
+//   bins), one and eight outputs;  F a block test at 100 km/h and 16 Hz for 3600 s (57 sub-steps
+//   a step);  G a compare of 1600 s with the four default outputs.
+
+/// Building the model (state space, exact discretisation, road), s.
+pub const COST_BUILD_S: f64 = 0.1;
+/// One exact sub-step of the stepper (a step is one sub-step or more), s: B gives 0.75 µs a
+/// step, F 1.06 µs a sub-step.
+pub const COST_STEP_S: f64 = 1.0e-6;
+/// One output row evaluated and stored per sample, s.
+pub const COST_OUTPUT_SAMPLE_S: f64 = 0.05e-6;
+/// Welch's estimate, per analysed sample and channel, s (B: 0.04 µs).
+pub const COST_WELCH_SAMPLE_S: f64 = 0.05e-6;
+/// The Wk weighting of an acceleration channel, per point of its padded transform
+/// ([`agrivib_model::analysis::wk_padded_length`]) and per binary digit of its length, s
+/// (A − B and C − B: 7.5 to 10.3 ns for 4.07 M samples padded to 8.2 M points).
+pub const COST_WK_POINT_S: f64 = 10e-9;
+/// The exact response PSD of the spectral method, per frequency bin, s (E: 0.17 µs).
+pub const COST_SPECTRAL_BIN_S: f64 = 0.3e-6;
+/// The spectral method, per bin and output, s (E, eight outputs against one: 0.055 µs).
+pub const COST_SPECTRAL_BIN_OUTPUT_S: f64 = 0.1e-6;
+/// Serialising the result and storing it, per byte, s.
+pub const COST_RESULT_BYTE_S: f64 = 20e-9;
+/// Bytes of one number in a result's JSON, at most (`-1.2345678901234567e-308,`).
+pub const RESULT_NUMBER_BYTES: f64 = 25.0;
+/// Bytes of a result apart from its arrays (scenario, statistics, peaks), per run side.
+pub const RESULT_FIXED_BYTES: f64 = 16.0 * 1024.0;
+/// Bytes of a channel apart from its arrays (statistics, ride band, peaks, tones).
+pub const RESULT_CHANNEL_BYTES: f64 = 4.0 * 1024.0;
+
+/// A job's estimated cost ([`Scenario::work`]): CPU time on the reference machine and the
+/// size of its result, with the parts they come from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Work {
+    /// Estimated CPU time, s.
+    pub cpu_s: f64,
+    /// Of which the stepper's (steps, sub-steps and output rows), s.
+    pub stepping_s: f64,
+    /// Of which the analysis (Welch, Wk, or the spectral method's bins), s.
+    pub analysis_s: f64,
+    /// Estimated result JSON, bytes (from above).
+    pub result_bytes: f64,
+    /// Of which the reported PSDs', bytes.
+    pub psd_bytes: f64,
+    /// Of which the time series', bytes.
+    pub series_bytes: f64,
+}
+
+impl std::ops::Add for Work {
+    type Output = Work;
+    fn add(self, o: Work) -> Work {
+        Work {
+            cpu_s: self.cpu_s + o.cpu_s,
+            stepping_s: self.stepping_s + o.stepping_s,
+            analysis_s: self.analysis_s + o.analysis_s,
+            result_bytes: self.result_bytes + o.result_bytes,
+            psd_bytes: self.psd_bytes + o.psd_bytes,
+            series_bytes: self.series_bytes + o.series_bytes,
+        }
+    }
+}
+
+impl Scenario {
+    /// The work model: the estimated CPU time and result size of running this (validated)
+    /// scenario, from the per-unit costs above. A `compare` runs two sides, so it costs twice
+    /// one side. Per side, with `n` steps, `s` sub-steps (`n` times the road's sub-steps a
+    /// step, at least `n`), `c` outputs, `m` analysed samples, `L` the Wk transform length of
+    /// `m` and `b` the spectral grid's bins:
+    ///
+    /// - time method: `BUILD + STEP·s + OUTPUT_SAMPLE·n·c + Σ_channels (WELCH_SAMPLE·m +
+    ///   [acceleration] WK_POINT·L·log2 L)`;
+    /// - spectral method: `BUILD + SPECTRAL_BIN·b + SPECTRAL_BIN_OUTPUT·b·c`;
+    /// - result: `FIXED + c·(CHANNEL + 2·NUMBER·reported bins) + NUMBER·series samples·(c,
+    ///   plus the time column for CSV)`, and `RESULT_BYTE` seconds a byte to write it.
+    pub fn work(&self) -> Work {
+        let side = self.side_work();
+        if self.kind == Kind::Compare {
+            side + side
+        } else {
+            side
+        }
+    }
+
+    fn side_work(&self) -> Work {
+        let outputs = self.outputs.len() as f64;
+        let table = output_table();
+        let accelerations = self
+            .outputs
+            .iter()
+            .filter(|o| output_index(o).is_some_and(|i| table[i].unit == "m/s2"))
+            .count() as f64;
+        let segment = self.segment_length();
+        let grid_bins = (segment / 2 + 1) as f64;
+        let df = self.sample_rate_hz / segment as f64;
+        let reported_bins = ((self.max_frequency_hz() / df).floor() + 1.0).min(grid_bins);
+        let psd_bytes = outputs * 2.0 * RESULT_NUMBER_BYTES * reported_bins;
+        let series_bytes = self.time_series.as_ref().map_or(0.0, |ts| {
+            let samples = (self.steps() / self.decimation(ts) + 1) as f64;
+            let columns = match ts.format {
+                SeriesFormat::Json => outputs,
+                SeriesFormat::Csv => outputs + 1.0,
+            };
+            samples * columns * RESULT_NUMBER_BYTES
+        });
+        let result_bytes = RESULT_FIXED_BYTES
+            + outputs * RESULT_CHANNEL_BYTES
+            + psd_bytes
+            + series_bytes;
+        let (stepping_s, analysis_s) = match self.method {
+            Method::Time => {
+                let steps = self.steps() as f64;
+                let per_step =
+                    substep_count(&self.model_parameters(), 1.0 / self.sample_rate_hz) as f64;
+                let stepping = COST_STEP_S * steps * per_step.max(1.0)
+                    + COST_OUTPUT_SAMPLE_S * steps * outputs;
+                let analysed = self.analysed_samples();
+                let wk_length = wk_padded_length(analysed, self.sample_rate_hz) as f64;
+                let analysis = COST_WELCH_SAMPLE_S * analysed as f64 * outputs
+                    + COST_WK_POINT_S * wk_length * wk_length.max(2.0).log2() * accelerations;
+                (stepping, analysis)
+            }
+            Method::Spectral => (
+                0.0,
+                COST_SPECTRAL_BIN_S * grid_bins + COST_SPECTRAL_BIN_OUTPUT_S * grid_bins * outputs,
+            ),
+        };
+        Work {
+            cpu_s: COST_BUILD_S + stepping_s + analysis_s + COST_RESULT_BYTE_S * result_bytes,
+            stepping_s,
+            analysis_s,
+            result_bytes,
+            psd_bytes,
+            series_bytes,
+        }
+    }
+}

@@ -6,9 +6,10 @@
 use crate::document::Scenario;
 use crate::error::{from_value, FieldError};
 use crate::limits::MAX_BATCH;
+use crate::validate::check_batch_work;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value};
+use serde_json::{json, Map, Value};
 
 /// The presets: name and document text.
 const PRESETS: [(&str, &str); 4] = [
@@ -188,7 +189,7 @@ impl BatchRequest {
             if !(1..=MAX_BATCH).contains(&list.scenarios.len()) {
                 return Err(length_error("scenarios", &list.scenarios));
             }
-            return list
+            let scenarios: Vec<Scenario> = list
                 .scenarios
                 .iter()
                 .enumerate()
@@ -196,7 +197,9 @@ impl BatchRequest {
                     ScenarioRequest::scenario_from(item)
                         .map_err(|e| e.within(&format!("scenarios[{i}]")))
                 })
-                .collect();
+                .collect::<Result<_, _>>()?;
+            check_batch_work(&scenarios, "scenarios", &json!(list.scenarios))?;
+            return Ok(scenarios);
         }
         let batch: BatchSweep = from_value(doc)?;
         let base = ScenarioRequest::scenario_document(&batch.base).map_err(|e| e.within("base"))?;
@@ -207,7 +210,8 @@ impl BatchRequest {
         if !(1..=MAX_BATCH).contains(&values.len()) {
             return Err(length_error("sweep.values", &values));
         }
-        values
+        let sent = json!(values);
+        let scenarios: Vec<Scenario> = values
             .into_iter()
             .enumerate()
             .map(|(i, value)| {
@@ -222,7 +226,9 @@ impl BatchRequest {
                     )
                 })
             })
-            .collect()
+            .collect::<Result<_, _>>()?;
+        check_batch_work(&scenarios, "sweep.values", &sent)?;
+        Ok(scenarios)
     }
 }
 

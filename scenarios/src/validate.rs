@@ -103,7 +103,7 @@ impl Scenario {
         if self.method == Method::Time {
             self.check_work(&p)?;
         }
-        Ok(())
+        self.check_cost()
     }
 
     /// Each field on its own.
@@ -452,4 +452,100 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+impl Scenario {
+    /// The work model's limits ([`Scenario::work`]): the estimated CPU time within
+    /// [`MAX_JOB_CPU_S`] and the result within [`MAX_RESULT_BYTES`], naming the field that
+    /// brings it back: `outputs` when one output would fit, `sample_rate_hz` when the default
+    /// rate would, else `duration_s` (`psd.segment_s` for the spectral method); for the size,
+    /// `time_series.rate_hz` or `psd.max_frequency_hz`, whichever holds more.
+    fn check_cost(&self) -> Result<(), FieldError> {
+        let work = self.work();
+        let sides = if self.kind == Kind::Compare {
+            " (a compare runs twice)"
+        } else {
+            ""
+        };
+        if work.cpu_s > MAX_JOB_CPU_S {
+            let fits = |change: &dyn Fn(&mut Scenario)| {
+                let mut s = self.clone();
+                change(&mut s);
+                s.work().cpu_s <= MAX_JOB_CPU_S
+            };
+            let (field, value, hint) = if self.method == Method::Spectral {
+                ("psd.segment_s", json!(self.psd.segment_s), "shorter segments")
+            } else if self.outputs.len() > 1 && fits(&|s| s.outputs.truncate(1)) {
+                ("outputs", json!(self.outputs), "fewer outputs")
+            } else if self.sample_rate_hz > DEFAULT_SAMPLE_RATE_HZ
+                && fits(&|s| s.sample_rate_hz = DEFAULT_SAMPLE_RATE_HZ)
+            {
+                ("sample_rate_hz", json!(self.sample_rate_hz), "a lower rate")
+            } else {
+                ("duration_s", json!(self.duration_s), "a shorter run")
+            };
+            return Err(FieldError::new(
+                field,
+                value,
+                format!(
+                    "the job would take about {:.1} s of CPU{sides} ({:.1} s stepping {} samples \
+                     of {} outputs, {:.1} s analysis), over the limit of {MAX_JOB_CPU_S} s a job: {hint}",
+                    work.cpu_s,
+                    work.stepping_s,
+                    self.steps(),
+                    self.outputs.len(),
+                    work.analysis_s
+                ),
+            ));
+        }
+        if work.result_bytes > MAX_RESULT_BYTES {
+            let (field, value) = match &self.time_series {
+                Some(ts) if work.series_bytes >= work.psd_bytes => {
+                    ("time_series.rate_hz", json!(self.series_rate_hz(ts)))
+                }
+                _ => ("psd.max_frequency_hz", json!(self.max_frequency_hz())),
+            };
+            return Err(FieldError::new(
+                field,
+                value,
+                format!(
+                    "the result would be about {:.0} MB{sides} ({:.0} MB of PSD, {:.0} MB of time \
+                     series), over the limit of {:.0} MB a job",
+                    work.result_bytes / 1e6,
+                    work.psd_bytes / 1e6,
+                    work.series_bytes / 1e6,
+                    MAX_RESULT_BYTES / 1e6
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A batch's total work within [`MAX_BATCH_CPU_S`] and [`MAX_BATCH_RESULT_BYTES`]; `field`
+/// names the array that made the jobs (`scenarios`, `sweep.values`), `value` is it as sent.
+pub fn check_batch_work(
+    scenarios: &[Scenario],
+    field: &str,
+    value: &Value,
+) -> Result<(), FieldError> {
+    let total = scenarios
+        .iter()
+        .map(Scenario::work)
+        .fold(crate::limits::Work::default(), |a, b| a + b);
+    if total.cpu_s > MAX_BATCH_CPU_S || total.result_bytes > MAX_BATCH_RESULT_BYTES {
+        return Err(FieldError::new(
+            field,
+            value.clone(),
+            format!(
+                "the {} jobs would take about {:.0} s of CPU and {:.0} MB of results in all, \
+                 over the limits of {MAX_BATCH_CPU_S} s and {:.0} MB a batch: fewer or smaller jobs",
+                scenarios.len(),
+                total.cpu_s,
+                total.result_bytes / 1e6,
+                MAX_BATCH_RESULT_BYTES / 1e6
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -640,7 +640,7 @@ impl AsyncRead for GuardedIo {
                     this.timer_at = None;
                     match action {
                         Some(true) => {
-                            let mut rejection = Rejection::new(
+                            let rejection = Rejection::new(
                                 StatusCode::REQUEST_TIMEOUT,
                                 "header-timeout",
                                 "Request timeout",
