@@ -198,10 +198,8 @@ impl Scenario {
             };
             samples * columns * RESULT_NUMBER_BYTES
         });
-        let result_bytes = RESULT_FIXED_BYTES
-            + outputs * RESULT_CHANNEL_BYTES
-            + psd_bytes
-            + series_bytes;
+        let result_bytes =
+            RESULT_FIXED_BYTES + outputs * RESULT_CHANNEL_BYTES + psd_bytes + series_bytes;
         let (stepping_s, analysis_s) = match self.method {
             Method::Time => {
                 let steps = self.steps() as f64;
@@ -228,5 +226,44 @@ impl Scenario {
             psd_bytes,
             series_bytes,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn work(doc: serde_json::Value) -> Work {
+        Scenario::from_value(&doc).unwrap().work()
+    }
+
+    #[test]
+    fn the_work_model_scales_as_documented() {
+        // The paper's 1600 s averaging with its four outputs fits, as the docs say.
+        let paper = work(json!({"kind": "random_road", "duration_s": 1610}));
+        assert!((10.0..MAX_JOB_CPU_S).contains(&paper.cpu_s), "{paper:?}");
+        // A compare is two runs.
+        let one = work(json!({"kind": "random_road", "duration_s": 100, "engine": {"on": true}}));
+        let both = work(json!({"kind": "compare", "duration_s": 100}));
+        assert!(
+            (both.cpu_s - 2.0 * one.cpu_s).abs() < 1e-9 * both.cpu_s,
+            "{one:?} {both:?}"
+        );
+        // Stepping is linear in the samples; a non-acceleration has no Wk transform.
+        let short = work(json!({"kind": "random_road", "duration_s": 100, "outputs": ["z_a"]}));
+        let long = work(json!({"kind": "random_road", "duration_s": 200, "outputs": ["z_a"]}));
+        assert!((long.stepping_s / short.stepping_s - 2.0).abs() < 1e-3);
+        let accel = work(json!({"kind": "random_road", "duration_s": 100, "outputs": ["a_cab"]}));
+        assert!(
+            accel.analysis_s > 5.0 * short.analysis_s,
+            "{accel:?} {short:?}"
+        );
+        // A time series adds its samples × channels.
+        let series = work(
+            json!({"kind": "random_road", "duration_s": 100, "outputs": ["z_a"],
+                                  "time_series": {}}),
+        );
+        assert_eq!(series.series_bytes, 256_001.0 * RESULT_NUMBER_BYTES);
     }
 }

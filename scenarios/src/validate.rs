@@ -474,7 +474,11 @@ impl Scenario {
                 s.work().cpu_s <= MAX_JOB_CPU_S
             };
             let (field, value, hint) = if self.method == Method::Spectral {
-                ("psd.segment_s", json!(self.psd.segment_s), "shorter segments")
+                (
+                    "psd.segment_s",
+                    json!(self.psd.segment_s),
+                    "shorter segments",
+                )
             } else if self.outputs.len() > 1 && fits(&|s| s.outputs.truncate(1)) {
                 ("outputs", json!(self.outputs), "fewer outputs")
             } else if self.sample_rate_hz > DEFAULT_SAMPLE_RATE_HZ

@@ -87,7 +87,10 @@ fn the_time_limit_fails_a_long_job_within_a_tenth_of_a_second() {
     let status = client.wait_finished(&id, Duration::from_secs(60));
     assert_eq!(status["status"], "failed", "{status}");
     assert!(
-        status["message"].as_str().unwrap().contains("time limit of 1 s"),
+        status["message"]
+            .as_str()
+            .unwrap()
+            .contains("time limit of 1 s"),
         "{status}"
     );
     // The server's own clock: started → finished.
@@ -96,7 +99,10 @@ fn the_time_limit_fails_a_long_job_within_a_tenth_of_a_second() {
         status["finished"].as_str().unwrap(),
     );
     eprintln!("time limit 1 s: failed after {ran} ms");
-    assert!((1000..=1100).contains(&ran), "failed {ran} ms after its start");
+    assert!(
+        (1000..=1100).contains(&ran),
+        "failed {ran} ms after its start"
+    );
     let failed_at = Instant::now();
     while running_workers(&client) > 0 {
         assert!(failed_at.elapsed() < STOP_BOUND, "the worker still runs");

@@ -362,9 +362,7 @@ impl GuardedIo {
         self.inner.flush().await.ok();
         self.inner.shutdown().await.ok();
         let mut sink = [0u8; 4096];
-        let linger = async {
-            while matches!(self.inner.read(&mut sink).await, Ok(n) if n > 0) {}
-        };
+        let linger = async { while matches!(self.inner.read(&mut sink).await, Ok(n) if n > 0) {} };
         let _ = tokio::time::timeout(LINGER, linger).await;
     }
 
@@ -433,10 +431,9 @@ impl GuardedIo {
     /// a quiet close, `None` a recheck.
     fn deadline(&self) -> (Instant, Option<bool>) {
         match self.framing {
-            Framing::Head if !self.head.is_empty() => (
-                self.head_deadline.unwrap_or(self.last_activity),
-                Some(true),
-            ),
+            Framing::Head if !self.head.is_empty() => {
+                (self.head_deadline.unwrap_or(self.last_activity), Some(true))
+            }
             Framing::Head if self.in_flight.load(Ordering::SeqCst) > 0 => {
                 (Instant::now() + IN_FLIGHT_RECHECK, None)
             }
@@ -522,7 +519,9 @@ fn check_head(head: &[u8]) -> Result<Option<(usize, Framing)>, Rejection> {
         rejection
     };
     match parsed {
-        Ok(httparse::Status::Partial) if head.len() > MAX_HEAD_BYTES => Err(too_large(MAX_HEAD_BYTES)),
+        Ok(httparse::Status::Partial) if head.len() > MAX_HEAD_BYTES => {
+            Err(too_large(MAX_HEAD_BYTES))
+        }
         Ok(httparse::Status::Partial) => Ok(None),
         Err(httparse::Error::TooManyHeaders) => {
             let mut rejection = Rejection::new(
@@ -575,7 +574,9 @@ fn check_head(head: &[u8]) -> Result<Option<(usize, Framing)>, Rejection> {
                 ));
             }
             if transfer_encoding && !chunked {
-                return Err(bad("a Transfer-Encoding that does not end in chunked".into()));
+                return Err(bad(
+                    "a Transfer-Encoding that does not end in chunked".into()
+                ));
             }
             let framing = match (chunked, content_length) {
                 (true, _) => Framing::Chunked(Chunk::Size {
@@ -715,7 +716,10 @@ mod tests {
         let long = format!("GET /{} HTTP/1.1\r\n", "a".repeat(MAX_REQUEST_LINE_BYTES));
         assert_eq!(framing(&long), Err(StatusCode::URI_TOO_LONG));
         let big = format!("GET / HTTP/1.1\r\nx: {}", "a".repeat(MAX_HEAD_BYTES));
-        assert_eq!(framing(&big), Err(StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE));
+        assert_eq!(
+            framing(&big),
+            Err(StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE)
+        );
         let many: String = (0..=MAX_HEADERS).map(|i| format!("h{i}: v\r\n")).collect();
         assert_eq!(
             framing(&format!("GET / HTTP/1.1\r\n{many}\r\n")),
