@@ -49,12 +49,6 @@ jobs:
         with:
           name: fmu-${{ matrix.platform }}
           path: target/fmu/AgriVehicle11Dof.fmu
-      - name: Debug info of the linux64 binary (kept beside it, linked by .gnu_debuglink)
-        if: matrix.platform == 'linux64'
-        uses: actions/upload-artifact@v4
-        with:
-          name: AgriVehicle11Dof-linux64-debug
-          path: target/fmu/AgriVehicle11Dof.debug
 
   merge:
     needs: build
