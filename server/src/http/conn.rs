@@ -419,9 +419,21 @@ impl GuardedIo {
                     });
                 }
                 Framing::Chunked(chunk) => {
-                    let byte = self.raw.remove(0);
-                    self.ready.push(byte);
-                    self.framing = next_chunk_state(chunk, byte);
+                    // Size lines, line ends and trailers byte by byte, up to the next data.
+                    let mut state = Framing::Chunked(chunk);
+                    let mut used = 0;
+                    for &byte in &self.raw {
+                        let Framing::Chunked(chunk) = state else {
+                            break;
+                        };
+                        if matches!(chunk, Chunk::Data(_)) {
+                            break;
+                        }
+                        state = next_chunk_state(chunk, byte);
+                        used += 1;
+                    }
+                    self.ready.extend(self.raw.drain(..used));
+                    self.framing = state;
                 }
             }
         }
