@@ -149,7 +149,7 @@ pub async fn serve_connections(
                 Err(e) => {
                     // Out of descriptors or a connection reset before its accept: not the
                     // listener's end. Logged once in a while, not per attempt.
-                    if accept_failures % 100 == 0 {
+                    if accept_failures.is_multiple_of(100) {
                         eprintln!("agrivib: accept: {e}");
                     }
                     accept_failures += 1;
