@@ -197,6 +197,16 @@ fn bench_jobs() {
         ms(timings.total_s)
     );
 
+    // What a cancellation cannot cut: one Wk transform of the largest accepted record, one
+    // Welch segment of the longest segment.
+    let largest = wk_padded_length(agrivib_scenarios::limits::MAX_SAMPLES, fs);
+    let segment = 1 << 19; // 100 s at 10 240 Hz, rounded down to a power of two
+    println!(
+        "engine: cancellation granularity that cannot be cut: one FFT of {largest} points (the Wk transform of MAX_SAMPLES) {}, one of {segment} (the longest Welch segment) {}",
+        ms(one_fft_s(largest)),
+        ms(one_fft_s(segment))
+    );
+
     let spectral = scenario(json!({"method": "spectral", "time_series": null}));
     let ts = job_s(&spectral, REPEATS);
     println!(
