@@ -1,7 +1,7 @@
 //! Start-up integrity: a server never starts empty over a store that was there. A 0-byte
 //! file, a foreign file, a foreign SQLite database, a damaged WAL (its header, or a frame
 //! before a commit) and a page that fails `PRAGMA quick_check` each stop the start with a
-//! non-zero exit and a message that says what is wrong and how to recover; the files are
+//! non-zero exit and a message that says what is wrong (once) and how to recover; the files are
 //! left as they were. Each case is checked against a store that starts (the same store
 //! before the damage, or once the damage is undone), so that a refusal is the damage's.
 
@@ -22,6 +22,11 @@ fn assert_refused(dir: &Path, words: &[&str]) -> String {
     for word in words.iter().chain(&["To recover", "mv "]) {
         assert!(stderr.contains(word), "`{word}` is not in: {stderr}");
     }
+    assert_eq!(
+        stderr.matches("To recover").count(),
+        1,
+        "said once: {stderr}"
+    );
     stderr
 }
 
@@ -108,15 +113,15 @@ fn a_page_that_fails_quick_check_is_refused() {
         let db = rusqlite::Connection::open(database(&dir.0)).unwrap();
         db.query_row("PRAGMA wal_checkpoint(TRUNCATE)", [], |_| Ok(()))
             .unwrap();
-        let size: u64 = db.query_row("PRAGMA page_size", [], |r| r.get(0)).unwrap();
-        let root: u64 = db
+        let size: i64 = db.query_row("PRAGMA page_size", [], |r| r.get(0)).unwrap();
+        let root: i64 = db
             .query_row(
                 "SELECT rootpage FROM sqlite_schema WHERE name = 'jobs'",
                 [],
                 |r| r.get(0),
             )
             .unwrap();
-        (root - 1) * size
+        ((root - 1) * size) as u64
     };
     let original = std::fs::read(database(&dir.0)).unwrap();
     let mut damaged = original.clone();
@@ -128,7 +133,7 @@ fn a_page_that_fails_quick_check_is_refused() {
         *byte = 0xa5 ^ i as u8;
     }
     std::fs::write(database(&dir.0), &damaged).unwrap();
-    assert_refused(&dir.0, &["quick_check"]);
+    assert_refused(&dir.0, &["is damaged"]);
     assert_eq!(std::fs::read(database(&dir.0)).unwrap(), damaged);
 
     std::fs::write(database(&dir.0), &original).unwrap();

@@ -217,7 +217,10 @@ pub fn check_wal(bytes: &[u8]) -> Result<(), String> {
 pub fn check_database(connection: &Connection, database: &Path) -> Result<(), IntegrityError> {
     let sql = |e: rusqlite::Error| {
         integrity(
-            format!("the store {} cannot be read: {e}", database.display()),
+            format!(
+                "the store {} is damaged: checking it fails ({e})",
+                database.display()
+            ),
             database,
         )
     };

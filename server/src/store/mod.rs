@@ -202,10 +202,11 @@ pub enum StoreError {
     },
     #[error(transparent)]
     Locked(#[from] lock::LockError),
-    #[error("job store {}: {source}", .path.display())]
+    // Not a `source`: the message holds it, and a chain would print it twice.
+    #[error("job store {}: {problem}", .path.display())]
     Integrity {
         path: PathBuf,
-        source: integrity::IntegrityError,
+        problem: integrity::IntegrityError,
     },
     #[error("job store: {0}")]
     Sql(#[from] rusqlite::Error),
@@ -318,9 +319,9 @@ impl Store {
             path: path.clone(),
             source,
         };
-        let damaged = |source| StoreError::Integrity {
+        let damaged = |problem| StoreError::Integrity {
             path: path.clone(),
-            source,
+            problem,
         };
         std::fs::create_dir_all(dir).map_err(|e| open_error(Box::new(e)))?;
         let held = lock::DataDirLock::acquire(dir)?;
