@@ -7,6 +7,16 @@
 //! - [`queue`]: the bounded queue and its worker threads.
 //! - [`store`]: the SQLite job store.
 
+/// `eprintln!` that never panics: stderr may be a file on the very disk that is full, and a
+/// log line must not take a request or a worker down with it.
+#[macro_export]
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod cli;
 pub mod http;
 pub mod queue;

@@ -151,7 +151,7 @@ impl Queue {
     ) -> Result<Arc<Queue>, crate::store::StoreError> {
         let recovery = store.recover(MAX_RUN_ATTEMPTS)?;
         if recovery.restarted + recovery.failed + recovery.queued.len() > 0 {
-            eprintln!(
+            crate::note!(
                 "agrivib: recovered {} queued jobs ({} interrupted while running, run again; \
                  {} marked failed)",
                 recovery.queued.len(),
@@ -285,7 +285,7 @@ impl Queue {
             if let Err(e) = self.execute(&next, &flag) {
                 // The store refused a step of the job's life (the disk): the job must not stay
                 // accepted or running with no worker on it.
-                eprintln!("agrivib: job {}: {e}", next.id);
+                crate::note!("agrivib: job {}: {e}", next.id);
                 let reason = format!("the store could not record this job's progress: {e}");
                 if self.store.fail(&next.id, &reason).is_err() {
                     self.store.defer_failure(&next.id, &reason);
@@ -390,11 +390,11 @@ impl Queue {
             Ok(Stored::Refused(reason)) => format!("the result was not stored: {reason}"),
             Err(e) => format!("the result could not be stored: {e}"),
         };
-        eprintln!("agrivib: job {id}: {reason}");
+        crate::note!("agrivib: job {id}: {reason}");
         if let Err(e) = self.store.fail(id, &reason) {
             // The disk refused that too: the job reads as failed, and the store's probe writes
             // it when the disk takes writes again (or the next start runs it again).
-            eprintln!("agrivib: job {id}: recording its failure: {e}");
+            crate::note!("agrivib: job {id}: recording its failure: {e}");
             self.store.defer_failure(id, &reason);
         }
     }

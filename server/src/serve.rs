@@ -99,7 +99,7 @@ pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
     let store = Arc::new(Store::open_with(&options.data_dir, options.store_limits())?);
     let queue = Queue::start(Arc::clone(&store), options.queue())?;
     if options.token.is_none() && !options.addr.ip().is_loopback() {
-        eprintln!(
+        crate::note!(
             "agrivib: warning: listening on {} without a token (--token or ${TOKEN_ENV}); every route but {HEALTH_PATH} is open",
             options.addr
         );
@@ -145,10 +145,10 @@ async fn retention_sweeper(store: Arc<Store>, retention_h: u64) {
         match tokio::task::spawn_blocking(move || store.purge_finished_before(cutoff)).await {
             Ok(Ok(0)) => {}
             Ok(Ok(n)) => {
-                eprintln!("agrivib: deleted {n} jobs past their retention of {retention_h} h")
+                crate::note!("agrivib: deleted {n} jobs past their retention of {retention_h} h")
             }
-            Ok(Err(e)) => eprintln!("agrivib: retention sweep: {e}"),
-            Err(e) => eprintln!("agrivib: retention sweep: {e}"),
+            Ok(Err(e)) => crate::note!("agrivib: retention sweep: {e}"),
+            Err(e) => crate::note!("agrivib: retention sweep: {e}"),
         }
     }
 }
@@ -179,5 +179,5 @@ async fn shutdown_signal() {
     }
     #[cfg(not(unix))]
     interrupt.await.ok();
-    eprintln!("agrivib: shutting down");
+    crate::note!("agrivib: shutting down");
 }

@@ -2,7 +2,7 @@
 //! and the health check.
 
 use super::documents::{Health, HealthStatus, Link, ModelDocument, PresetEntry, PresetList};
-use super::problem::Problem;
+use super::problem::{DocumentAnswer, Problem};
 use super::{json_response, openapi, App};
 use crate::store::StoreError;
 use agrivib_scenarios::{preset_document, preset_names, schema};
@@ -130,7 +130,7 @@ pub async fn health(State(app): State<Arc<App>>) -> Response {
         None => (StatusCode::OK, HealthStatus::Ok),
         Some(_) => (StatusCode::SERVICE_UNAVAILABLE, HealthStatus::Degraded),
     };
-    json_response(
+    let mut response = json_response(
         code,
         &Health {
             status,
@@ -138,5 +138,7 @@ pub async fn health(State(app): State<Arc<App>>) -> Response {
             queue: app.queue.snapshot(),
             store,
         },
-    )
+    );
+    response.extensions_mut().insert(DocumentAnswer);
+    response
 }

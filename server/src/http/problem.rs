@@ -239,6 +239,11 @@ impl From<QueryRejection> for Problem {
     }
 }
 
+/// Marks an error status whose body is a document of its own (a degraded `/healthz`), which
+/// [`problem_layer`] leaves as it is.
+#[derive(Debug, Clone, Copy)]
+pub struct DocumentAnswer;
+
 /// The outermost layer: every error response becomes problem+json with `instance` set. A
 /// handler's [`Problem`] is re-rendered; an error that axum made itself (unknown route, wrong
 /// method, a rejection not mapped) is converted, keeping its headers (`Allow`).
@@ -252,7 +257,9 @@ pub async fn problem_layer(request: Request, next: Next) -> Response {
         parts.headers.remove(header::CONTENT_LENGTH);
         return Response::from_parts(parts, Body::from(problem.body(Some(&instance))));
     }
-    if !(status.is_client_error() || status.is_server_error()) {
+    if !(status.is_client_error() || status.is_server_error())
+        || response.extensions().get::<DocumentAnswer>().is_some()
+    {
         return response;
     }
     let (mut parts, body) = response.into_parts();

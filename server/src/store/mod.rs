@@ -286,8 +286,8 @@ fn enable_incremental_vacuum(connection: &Connection) -> rusqlite::Result<()> {
     }
     connection.pragma_update(None, "auto_vacuum", "INCREMENTAL")?;
     match connection.execute_batch("VACUUM") {
-        Ok(()) => eprintln!("agrivib: the store now returns deleted space to the disk (incremental VACUUM)"),
-        Err(e) => eprintln!(
+        Ok(()) => crate::note!("agrivib: the store now returns deleted space to the disk (incremental VACUUM)"),
+        Err(e) => crate::note!(
             "agrivib: warning: turning on incremental VACUUM failed ({e}); deleted space stays in the file until it succeeds at a later start"
         ),
     }

@@ -198,7 +198,7 @@ impl Store {
     fn enter_trouble(&self, reason: String) {
         let mut trouble = hold(&self.health.trouble);
         if trouble.is_none() {
-            eprintln!("agrivib: store degraded: {reason}");
+            crate::note!("agrivib: store degraded: {reason}");
         }
         *trouble = Some(Trouble {
             reason,
@@ -294,7 +294,7 @@ impl Store {
     pub(super) fn after_delete(&self, connection: &Connection) {
         *hold(&self.health.full) = None;
         if let Err(e) = reclaim(connection) {
-            eprintln!("agrivib: returning deleted space to the disk: {e}");
+            crate::note!("agrivib: returning deleted space to the disk: {e}");
         }
     }
 
@@ -339,7 +339,7 @@ impl Store {
         match written {
             Ok(_) => {
                 *hold(&self.health.trouble) = None;
-                eprintln!("agrivib: the store writes again");
+                crate::note!("agrivib: the store writes again");
             }
             Err(e) => self.enter_trouble(format!("the store could not write: {e}")),
         }
