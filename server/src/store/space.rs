@@ -175,7 +175,12 @@ pub fn used_bytes(connection: &Connection) -> rusqlite::Result<u64> {
 /// Returns the free pages to the file system: incremental VACUUM, then a checkpoint that
 /// moves the WAL into the (now shorter) database and truncates the WAL.
 pub fn reclaim(connection: &Connection) -> rusqlite::Result<()> {
-    connection.execute_batch("PRAGMA incremental_vacuum")?;
+    // It frees one page per step: step it to the end.
+    let mut vacuum = connection.prepare("PRAGMA incremental_vacuum")?;
+    let mut rows = vacuum.query([])?;
+    while rows.next()?.is_some() {}
+    drop(rows);
+    drop(vacuum);
     checkpoint(connection)
 }
 
