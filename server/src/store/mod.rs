@@ -202,10 +202,11 @@ pub enum StoreError {
     },
     #[error(transparent)]
     Locked(#[from] lock::LockError),
-    #[error("job store {}: {source}", .path.display())]
+    // Not a `source`: the message holds it, and a chain would print it twice.
+    #[error("job store {}: {problem}", .path.display())]
     Integrity {
         path: PathBuf,
-        source: integrity::IntegrityError,
+        problem: integrity::IntegrityError,
     },
     #[error("job store: {0}")]
     Sql(#[from] rusqlite::Error),
@@ -285,8 +286,8 @@ fn enable_incremental_vacuum(connection: &Connection) -> rusqlite::Result<()> {
     }
     connection.pragma_update(None, "auto_vacuum", "INCREMENTAL")?;
     match connection.execute_batch("VACUUM") {
-        Ok(()) => eprintln!("agrivib: the store now returns deleted space to the disk (incremental VACUUM)"),
-        Err(e) => eprintln!(
+        Ok(()) => crate::note!("agrivib: the store now returns deleted space to the disk (incremental VACUUM)"),
+        Err(e) => crate::note!(
             "agrivib: warning: turning on incremental VACUUM failed ({e}); deleted space stays in the file until it succeeds at a later start"
         ),
     }
@@ -318,9 +319,9 @@ impl Store {
             path: path.clone(),
             source,
         };
-        let damaged = |source| StoreError::Integrity {
+        let damaged = |problem| StoreError::Integrity {
             path: path.clone(),
-            source,
+            problem,
         };
         std::fs::create_dir_all(dir).map_err(|e| open_error(Box::new(e)))?;
         let held = lock::DataDirLock::acquire(dir)?;

@@ -175,7 +175,12 @@ pub fn used_bytes(connection: &Connection) -> rusqlite::Result<u64> {
 /// Returns the free pages to the file system: incremental VACUUM, then a checkpoint that
 /// moves the WAL into the (now shorter) database and truncates the WAL.
 pub fn reclaim(connection: &Connection) -> rusqlite::Result<()> {
-    connection.execute_batch("PRAGMA incremental_vacuum")?;
+    // It frees one page per step: step it to the end.
+    let mut vacuum = connection.prepare("PRAGMA incremental_vacuum")?;
+    let mut rows = vacuum.query([])?;
+    while rows.next()?.is_some() {}
+    drop(rows);
+    drop(vacuum);
     checkpoint(connection)
 }
 
@@ -198,7 +203,7 @@ impl Store {
     fn enter_trouble(&self, reason: String) {
         let mut trouble = hold(&self.health.trouble);
         if trouble.is_none() {
-            eprintln!("agrivib: store degraded: {reason}");
+            crate::note!("agrivib: store degraded: {reason}");
         }
         *trouble = Some(Trouble {
             reason,
@@ -294,7 +299,7 @@ impl Store {
     pub(super) fn after_delete(&self, connection: &Connection) {
         *hold(&self.health.full) = None;
         if let Err(e) = reclaim(connection) {
-            eprintln!("agrivib: returning deleted space to the disk: {e}");
+            crate::note!("agrivib: returning deleted space to the disk: {e}");
         }
     }
 
@@ -339,7 +344,7 @@ impl Store {
         match written {
             Ok(_) => {
                 *hold(&self.health.trouble) = None;
-                eprintln!("agrivib: the store writes again");
+                crate::note!("agrivib: the store writes again");
             }
             Err(e) => self.enter_trouble(format!("the store could not write: {e}")),
         }
