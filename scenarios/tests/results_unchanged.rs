@@ -98,7 +98,9 @@ fn compare_csv(path: &str, before: &str, now: &str) -> Result<(), String> {
     for c in 0..columns {
         let largest = a.iter().fold(0.0f64, |m, r| m.max(r[c].abs()));
         for (i, (x, y)) in a.iter().zip(&b).enumerate() {
-            if !((x[c] - y[c]).abs() <= TOLERANCE * largest) {
+            // Written so that a NaN on either side is a difference.
+            let within = (x[c] - y[c]).abs() <= TOLERANCE * largest;
+            if !within {
                 return Err(format!(
                     "{path}: row {i}, column {c}: {} became {}",
                     x[c], y[c]

@@ -94,7 +94,7 @@ fn descriptor_limit() -> Option<u64> {
         };
         // SAFETY: getrlimit writes the struct it is given and nothing else.
         let ok = unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) } == 0;
-        (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
+        (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur)
     }
     #[cfg(not(unix))]
     None
@@ -210,7 +210,10 @@ async fn serve_one(
         // Above this module's limits, so that hyper never rejects a head itself.
         builder
             .max_buf_size(4 * MAX_HEAD_BYTES)
-            .max_headers(2 * MAX_HEADERS);
+            .max_headers(2 * MAX_HEADERS)
+            // A refused head after a good one ends the input hyper sees: the request in flight
+            // must still be answered before the refusal is written.
+            .half_close(true);
         let connection = builder.serve_connection(TokioIo::new(&mut io), service);
         tokio::pin!(connection);
         let stopping = *stopped.borrow();
@@ -470,7 +473,7 @@ fn too_large(bytes: usize) -> Rejection {
 
 fn next_chunk_state(chunk: Chunk, byte: u8) -> Framing {
     let chunk = match (chunk, byte) {
-        (Chunk::Size { size, .. }, b'\n') if size == 0 => Chunk::Trailer { line_start: true },
+        (Chunk::Size { size: 0, .. }, b'\n') => Chunk::Trailer { line_start: true },
         (Chunk::Size { size, .. }, b'\n') => Chunk::Data(size),
         (Chunk::Size { size, extension }, b) if !extension && b.is_ascii_hexdigit() => {
             let digit = (b as char).to_digit(16).unwrap_or(0) as u64;
