@@ -210,10 +210,7 @@ async fn serve_one(
         // Above this module's limits, so that hyper never rejects a head itself.
         builder
             .max_buf_size(4 * MAX_HEAD_BYTES)
-            .max_headers(2 * MAX_HEADERS)
-            // A refused head after a good one ends the input hyper sees: the request in flight
-            // must still be answered before the refusal is written.
-            .half_close(true);
+            .max_headers(2 * MAX_HEADERS);
         let connection = builder.serve_connection(TokioIo::new(&mut io), service);
         tokio::pin!(connection);
         let stopping = *stopped.borrow();
@@ -623,6 +620,17 @@ impl AsyncRead for GuardedIo {
                     this.ready_start = 0;
                 }
                 return Poll::Ready(Ok(()));
+            }
+            if this.rejection.is_some() && this.in_flight.load(Ordering::SeqCst) > 0 {
+                // A refused head pipelined after a request still being answered: hyper sees
+                // the end only once that answer is done, or it would drop it.
+                let at = Instant::now() + IN_FLIGHT_RECHECK;
+                this.timer.as_mut().reset(at);
+                this.timer_at = Some(at);
+                if this.timer.as_mut().poll(cx).is_pending() {
+                    return Poll::Pending;
+                }
+                continue;
             }
             if this.rejection.is_some() || this.closed {
                 return Poll::Ready(Ok(())); // the end, as hyper sees it

@@ -184,6 +184,11 @@ impl IntoResponse for Problem {
         if let Some(seconds) = self.retry_after_s {
             headers.insert(header::RETRY_AFTER, HeaderValue::from(seconds));
         }
+        if self.status == StatusCode::PAYLOAD_TOO_LARGE {
+            // The rest of the body is not read, so the connection cannot carry another
+            // request: say so, or a client reuses it and loses its next request.
+            headers.insert(header::CONNECTION, HeaderValue::from_static("close"));
+        }
         // The layer re-renders it with the instance it knows.
         response.extensions_mut().insert(self);
         response
