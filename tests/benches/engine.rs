@@ -15,6 +15,8 @@
 //!
 //! `cargo bench -p agrivib-tests --bench engine [-- SECTION]`
 
+#[path = "measure.rs"]
+mod measure;
 #[path = "plain_loop.rs"]
 mod plain_loop;
 
@@ -25,6 +27,7 @@ use agrivib_model::simulation::run as simulate;
 use agrivib_model::state_space::{Input, STATE_COUNT};
 use agrivib_model::{output_index, Model};
 use agrivib_scenarios::{run, Scenario, ScenarioRequest, ScenarioResult};
+use measure::{peak_rss_kib, time_n};
 use plain_loop::PlainLoop;
 use rustfft::num_complex::Complex64;
 use rustfft::FftPlanner;
@@ -39,23 +42,6 @@ const PRESET: &str = "paper-random-road-d-30kmh";
 const REPEATS: usize = 7;
 /// The child process that measures the 600 s job's peak RSS is told so by this variable.
 const RSS_CHILD: &str = "AGRIVIB_BENCH_ENGINE_RSS_S";
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-fn time_n(repeats: usize, mut f: impl FnMut()) -> f64 {
-    median(
-        (0..repeats)
-            .map(|_| {
-                let t = Instant::now();
-                f();
-                t.elapsed().as_secs_f64()
-            })
-            .collect(),
-    )
-}
 
 fn scenario(overrides: Value) -> Scenario {
     ScenarioRequest::scenario_from(&json!({"preset": PRESET, "overrides": overrides}))
@@ -309,12 +295,6 @@ fn bench_linearity() {
         })
         .to_vec();
     line("60 s", rates);
-}
-
-fn peak_rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn bench_rss() {

@@ -35,8 +35,11 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
+#[path = "measure.rs"]
+mod measure;
 #[path = "plain_loop.rs"]
 mod plain_loop;
+use measure::{median, peak_rss_kib, time_n};
 use plain_loop::PlainLoop;
 
 const STEPS: usize = 200_000;
@@ -45,23 +48,6 @@ const H: f64 = 1.0 / 2560.0;
 const CHANNELS: [&str; 4] = ["a_cab", "a_susp_fl", "a_rear_frame", "a_motor_fl"];
 /// The child process that measures the 600 s job's peak RSS is told so by this variable.
 const RSS_CHILD: &str = "AGRIVIB_BENCH_RSS_JOB_S";
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-fn time_n(repeats: usize, mut f: impl FnMut()) -> f64 {
-    median(
-        (0..repeats)
-            .map(|_| {
-                let t = Instant::now();
-                f();
-                t.elapsed().as_secs_f64()
-            })
-            .collect(),
-    )
-}
 
 fn time_it(f: impl FnMut()) -> f64 {
     time_n(REPEATS, f)
@@ -509,12 +495,6 @@ fn bench_linearity() {
         );
         previous = Some(per);
     }
-}
-
-fn peak_rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn bench_rss() {
