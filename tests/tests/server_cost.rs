@@ -45,15 +45,19 @@ fn refused_naming(server: &Server, doc: &Value, field: &str) -> Value {
 #[test]
 fn the_largest_compare_runs_within_the_time_limit_and_one_second_more_is_refused() {
     // A compare with the paper's four accelerations: two runs, each stepped and Wk-weighted.
+    // One second past the largest, a single output would still fit, so the refusal names
+    // `outputs` (the work model's documented order: outputs, sample_rate_hz, duration_s).
     let compare = |duration_s: u64| json!({"kind": "compare", "duration_s": duration_s as f64, "settle_s": 10.0});
     let largest = largest_accepted(20, 1600, compare);
     eprintln!("the largest compare accepted: {largest} s at 2560 Hz, four outputs");
     let dir = TempDir::new("cost-largest");
     let server = Server::start(&dir.0, &[]);
-    let problem = refused_naming(&server, &compare(largest + 1), "duration_s");
+    let problem = refused_naming(&server, &compare(largest + 1), "outputs");
     let detail = problem["detail"].as_str().unwrap();
     assert!(
-        detail.contains(&format!("over the limit of {MAX_JOB_CPU_S} s a job")),
+        detail.contains(&format!(
+            "over the limit of {MAX_JOB_CPU_S} s a job: fewer outputs"
+        )),
         "{detail}"
     );
     let client = server.client();
@@ -81,7 +85,7 @@ fn too_many_outputs_for_the_time_are_refused_naming_outputs() {
         "z_a_ddot",
         "z_w1_ddot",
         "z_w2_ddot",
-        "z_w3_ddot"
+        "beta_1_ddot"
     ]);
     // 815 s: eight channels fit the memory limit (samples × outputs), not the time.
     let doc = |outputs: &Value| json!({"kind": "compare", "duration_s": 815.0, "outputs": outputs});
@@ -101,11 +105,13 @@ fn too_many_outputs_for_the_time_are_refused_naming_outputs() {
 
 #[test]
 fn the_largest_result_fits_the_size_limit_and_one_hertz_more_is_refused() {
-    // The spectral method: cheap to run, and its PSD as large as the size limit allows.
+    // The spectral method: cheap to run, and its PSD as large as the size limit allows. 100 s
+    // segments at 10240 Hz give 2^19-point segments (0.0195 Hz bins); a compare of three
+    // channels at 25 bytes a number reaches 64 MiB near 4400 Hz, below the 5120 Hz Nyquist.
     let spectral = |max_frequency_hz: u64| {
         json!({"kind": "compare", "method": "spectral", "sample_rate_hz": 10240.0,
                "duration_s": 200.0, "psd": {"segment_s": 100.0, "max_frequency_hz": max_frequency_hz as f64},
-               "outputs": ["a_cab", "z_a"]})
+               "outputs": ["a_cab", "z_a", "a_susp_fl"]})
     };
     let largest = largest_accepted(10, 5000, spectral);
     eprintln!("the largest spectral compare accepted reports up to {largest} Hz");

@@ -1,8 +1,8 @@
 //! Storage is bounded: a result over the per-job limit fails its job; a result over the quota's
 //! rest fails its job and makes the store full (507 for new jobs, `/healthz` degraded) until a
 //! job is deleted; deleted space goes back to the disk (the files shrink); and reads of a
-//! large result take turns, so that 8 plots of a 56 MB result at once stay under a stated
-//! memory bound.
+//! large result take turns, so that 8 plots of a 50 MB result (about the largest the work model
+//! accepts) at once stay under a stated memory bound.
 
 mod server_support;
 mod store_support;
@@ -115,22 +115,24 @@ fn deleted_results_give_their_space_back_to_the_disk() {
     assert!(used_after < used_before - results_bytes * 9 / 10);
 }
 
-/// Peak resident memory of the server while 8 clients fetch plots of one 56 MB result at once,
+/// Peak resident memory of the server while 8 clients fetch plots of one 50 MB result at once,
 /// over the server's peak before: at most this. Each of the two reads at a time holds the
-/// stored text twice (SQLite's copy and ours) and its parsed form (≈ 56 + 56 + 60 MB); eight
-/// at once without the turns took 2.5 GB before.
+/// stored text twice (SQLite's copy and ours) and its parsed form (≈ 50 + 50 + 55 MB); eight
+/// at once without the turns took 2.5 GB (of a 56 MB result) before.
 const PLOT_PEAK_BOUND_BYTES: u64 = 600 * MB;
 
 #[test]
-fn eight_plots_of_a_56_mb_result_at_once_stay_under_the_memory_bound() {
+fn eight_plots_of_a_50_mb_result_at_once_stay_under_the_memory_bound() {
     let dir = TempDir::new("storage-plots");
     let id = {
         let server = Server::start(&dir.0, &["--workers", "1"]);
         let client = server.client();
+        // Near the largest result the work model accepts (its 64 MiB estimate is from above:
+        // 25 bytes a number; this one estimates just under it and stores about 50 MB).
         let id = client.submit(
             &json!({"preset": "paper-coupled-vs-road-only", "overrides": {
             "duration_s": 97, "settle_s": 1, "time_series": {"rate_hz": 2560},
-            "psd": {"segment_s": 100, "max_frequency_hz": 1280}}}),
+            "psd": {"segment_s": 100, "max_frequency_hz": 840}}}),
         );
         assert_eq!(client.wait_finished(&id, FINISH)["status"], "successful");
         id
@@ -156,7 +158,7 @@ fn eight_plots_of_a_56_mb_result_at_once_stay_under_the_memory_bound() {
     assert!(plots.iter().all(|p| p == &plots[0] && p.contains("<svg")));
     let peak = peak_rss_bytes(server.pid());
     let size = client.get(&format!("/v1/jobs/{id}/results")).body.len() as u64;
-    assert!(size >= 50 * MB, "the result is {size} B");
+    assert!(size >= 45 * MB, "the result is {size} B");
     eprintln!(
         "result {size} B; server peak RSS {base} B before, {peak} B after 8 concurrent plots"
     );
