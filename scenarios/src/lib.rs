@@ -40,7 +40,7 @@ pub use result::{
     ScenarioResult, TimeSeries, Tone,
 };
 pub use run::run;
-pub use series::{time_series_columns, time_series_csv, TimeSeriesColumns};
+pub use series::{channel_extract, time_series_columns, time_series_csv, TimeSeriesColumns};
 
 #[cfg(test)]
 mod tests;

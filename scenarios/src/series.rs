@@ -2,7 +2,7 @@
 //! read back as columns whichever format they were returned in.
 
 use crate::document::{Scenario, SeriesFormat, TimeSeriesRequest};
-use crate::result::{RunResult, ScenarioResult, TimeSeries};
+use crate::result::{CompareResult, RunResult, ScenarioResult, TimeSeries};
 
 /// The decimated histories: every k-th sample from t = 0.
 pub(crate) fn time_series(
@@ -129,4 +129,60 @@ pub fn time_series_csv(result: &ScenarioResult) -> Option<String> {
             Some(csv_text(series.rate_hz, &names, &values))
         }
     }
+}
+
+/// What one channel's plot reads of a result: the result with only that channel (its
+/// statistics, PSD and time series, a CSV series as a JSON column) and the scenario as run,
+/// so that a server can store it beside the whole result and draw the plot without reading
+/// the rest. `None` when the result has no such channel.
+pub fn channel_extract(result: &ScenarioResult, channel: &str) -> Option<ScenarioResult> {
+    Some(match result {
+        ScenarioResult::Compare(c) => ScenarioResult::Compare(Box::new(CompareResult {
+            version: c.version.clone(),
+            kind: c.kind,
+            method: c.method,
+            scenario: c.scenario.clone(),
+            natural_frequencies_hz: c.natural_frequencies_hz.clone(),
+            timings: c.timings.clone(),
+            ratio: c
+                .ratio
+                .get(channel)
+                .map(|r| [(channel.to_string(), r.clone())].into())
+                .unwrap_or_default(),
+            coupled: run_extract(&c.coupled, channel)?,
+            road_only: run_extract(&c.road_only, channel)?,
+        })),
+        ScenarioResult::Run(r) => ScenarioResult::Run(Box::new(run_extract(r, channel)?)),
+    })
+}
+
+// Every field is listed (no `..`), so that a field added to the results is a decision here.
+fn run_extract(run: &RunResult, channel: &str) -> Option<RunResult> {
+    let kept = run.channels.get(channel)?.clone();
+    let time_series = run.time_series.as_ref().map(|ts| {
+        let column = time_series_columns(run)
+            .and_then(|c| c.column(channel).map(<[f64]>::to_vec))
+            .unwrap_or_default();
+        TimeSeries {
+            format: SeriesFormat::Json,
+            rate_hz: ts.rate_hz,
+            decimation: ts.decimation,
+            start_s: ts.start_s,
+            samples: ts.samples,
+            channels: Some([(channel.to_string(), column)].into()),
+            csv: None,
+        }
+    });
+    Some(RunResult {
+        version: run.version.clone(),
+        kind: run.kind,
+        method: run.method,
+        scenario: run.scenario.clone(),
+        natural_frequencies_hz: run.natural_frequencies_hz.clone(),
+        excitation_frequencies_hz: run.excitation_frequencies_hz.clone(),
+        analysis: run.analysis.clone(),
+        timings: run.timings.clone(),
+        channels: [(channel.to_string(), kept)].into(),
+        time_series,
+    })
 }

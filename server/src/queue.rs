@@ -18,7 +18,9 @@
 
 use crate::store::space::Stored;
 use crate::store::{Status, Store};
-use agrivib_scenarios::{run, RunError, Scenario};
+use agrivib_scenarios::{
+    channel_extract, run, time_series_csv, RunError, Scenario, ScenarioResult,
+};
 use std::collections::{HashMap, VecDeque};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
@@ -434,8 +436,10 @@ impl Queue {
         }));
         self.record_run_time(started.elapsed());
         match outcome {
-            Ok(Ok(result)) => match serde_json::to_string(&result) {
-                Ok(body) => self.store_result(id, &body),
+            Ok(Ok(result)) => match serde_json::to_string(&result)
+                .and_then(|body| Ok((body, result_parts(&result)?)))
+            {
+                Ok((body, parts)) => self.store_result(id, &body, &parts),
                 Err(e) => {
                     self.store.fail(
                         id,
@@ -469,8 +473,8 @@ impl Queue {
 
     /// Stores a result; one that cannot be stored (over a limit, the quota, the disk's room,
     /// or the write fails) fails its job with the reason: never a job left running.
-    fn store_result(&self, id: &str, body: &str) {
-        let reason = match self.store.succeed(id, body) {
+    fn store_result(&self, id: &str, body: &str, parts: &[(String, String)]) {
+        let reason = match self.store.succeed_with_parts(id, body, parts) {
             Ok(Stored::Stored | Stored::Dismissed) => return,
             Ok(Stored::Refused(reason)) => format!("the result was not stored: {reason}"),
             Err(e) => format!("the result could not be stored: {e}"),
@@ -506,4 +510,28 @@ impl Queue {
                 Some((mean * 4 + sample) / 5)
             });
     }
+}
+
+/// Name of the stored part a channel's plot reads ([`result_parts`]).
+pub fn plot_part(channel: &str) -> String {
+    format!("plot/{channel}")
+}
+
+/// Name of the stored part the time series CSV is.
+pub const CSV_PART: &str = "timeseries.csv";
+
+/// What is stored beside a result so that a plot or the CSV reads only what it needs: each
+/// channel's extract (its statistics, PSD and time series) and, when the scenario asked for a
+/// time series, the CSV as served.
+fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, String)>> {
+    let mut parts = Vec::new();
+    for channel in &result.scenario().outputs {
+        if let Some(extract) = channel_extract(result, channel) {
+            parts.push((plot_part(channel), serde_json::to_string(&extract)?));
+        }
+    }
+    if let Some(csv) = time_series_csv(result) {
+        parts.push((CSV_PART.to_string(), csv));
+    }
+    Ok(parts)
 }

@@ -2,7 +2,9 @@
 //! rest fails its job and makes the store full (507 for new jobs, `/healthz` degraded) until a
 //! job is deleted; deleted space goes back to the disk (the files shrink); and reads of a
 //! large result take turns, so that 8 plots of a 50 MB result (about the largest the work model
-//! accepts) at once stay under a stated memory bound.
+//! accepts) at once stay under a stated memory bound; a plot or the CSV reads the part of the
+//! result stored for it, and a result stored without parts (by an older agrivib) is still
+//! plotted from the whole.
 
 mod server_support;
 mod store_support;
@@ -10,7 +12,7 @@ mod store_support;
 use serde_json::{json, Value};
 use server_support::{Server, TempDir, RANDOM_ROAD};
 use std::time::Duration;
-use store_support::{peak_rss_bytes, store_file_bytes};
+use store_support::{database, peak_rss_bytes, store_file_bytes};
 
 const FINISH: Duration = Duration::from_secs(300);
 const MB: u64 = 1_000_000;
@@ -116,10 +118,12 @@ fn deleted_results_give_their_space_back_to_the_disk() {
 }
 
 /// Peak resident memory of the server while 8 clients fetch plots of one 50 MB result at once,
-/// over the server's peak before: at most this. Each of the two reads at a time holds the
-/// stored text twice (SQLite's copy and ours) and its parsed form (≈ 50 + 50 + 55 MB); eight
-/// at once without the turns took 2.5 GB (of a 56 MB result) before.
-const PLOT_PEAK_BOUND_BYTES: u64 = 600 * MB;
+/// over the server's peak before: at most this. A plot reads its channel's part (a quarter of
+/// this compare's arrays, about 12 MB) two at a time, each held as SQLite's text, ours and
+/// parsed, and the blocking threads' allocator arenas keep what they freed: 120 MB measured.
+/// Reading the whole result for each plot (as before the parts) measured 404 MB, and eight at
+/// once without the turns 2.5 GB; so the bound also shows that the plots read their parts.
+const PLOT_PEAK_BOUND_BYTES: u64 = 250 * MB;
 
 #[test]
 fn eight_plots_of_a_50_mb_result_at_once_stay_under_the_memory_bound() {
@@ -162,10 +166,57 @@ fn eight_plots_of_a_50_mb_result_at_once_stay_under_the_memory_bound() {
     eprintln!(
         "result {size} B; server peak RSS {base} B before, {peak} B after 8 concurrent plots"
     );
+    // The start-up checks read the WAL (which may hold this whole result) a frame at a time.
+    assert!(base < size, "the server peaked at {base} B before any read");
     assert!(
         peak.saturating_sub(base) <= PLOT_PEAK_BOUND_BYTES,
         "8 plots raised the peak by {} MB (bound {} MB)",
         peak.saturating_sub(base) / MB,
         PLOT_PEAK_BOUND_BYTES / MB
     );
+}
+
+#[test]
+fn plots_and_the_csv_are_the_same_from_their_parts_and_from_the_whole_result() {
+    let dir = TempDir::new("storage-parts");
+    let job = json!({"preset": "paper-coupled-vs-road-only", "overrides": {
+        "duration_s": 4, "settle_s": 1, "time_series": {"rate_hz": 256, "format": "csv"}}});
+    let (id, from_parts) = {
+        let server = Server::start(&dir.0, &[]);
+        let client = server.client();
+        let id = client.submit(&job);
+        assert_eq!(client.wait_finished(&id, FINISH)["status"], "successful");
+        let served = served(&client, &id);
+        (id, served)
+    };
+    // What an older agrivib left: the result without its parts.
+    let connection = rusqlite::Connection::open(database(&dir.0)).unwrap();
+    let parts: i64 = connection
+        .query_row(
+            "SELECT count(*) FROM result_parts WHERE job_id = ?1",
+            [&id],
+            |r| r.get(0),
+        )
+        .unwrap();
+    assert_eq!(parts, 5, "four plots and the CSV");
+    connection.execute("DELETE FROM result_parts", []).unwrap();
+    drop(connection);
+    let server = Server::start(&dir.0, &[]);
+    assert_eq!(served(&server.client(), &id), from_parts);
+}
+
+/// The CSV and every channel's plot of a job, as served.
+fn served(client: &server_support::Client, id: &str) -> Vec<String> {
+    let mut paths = vec![format!("/v1/jobs/{id}/timeseries.csv")];
+    for channel in ["a_cab", "a_susp_fl", "a_rear_frame", "a_motor_fl"] {
+        paths.push(format!("/v1/jobs/{id}/plots/{channel}.svg"));
+    }
+    paths
+        .iter()
+        .map(|path| {
+            let answer = client.get(path);
+            assert_eq!(answer.status, 200, "{path}: {}", answer.body);
+            answer.body
+        })
+        .collect()
 }

@@ -9,6 +9,7 @@ use super::limits::{
 };
 use super::problem::Problem;
 use super::{blocking, json_response, App};
+use crate::queue::{plot_part, CSV_PART};
 use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
 use agrivib_scenarios::{
     time_series_csv, BatchRequest, FieldError, Scenario, ScenarioRequest, ScenarioResult,
@@ -418,7 +419,7 @@ fn no_result(job: &JobRecord) -> Problem {
     }
 }
 
-/// A turn for a read that loads a whole result: waits up to [`RESULT_READ_WAIT_S`] for one
+/// A turn for a read of a stored result (whole or a part): waits up to [`RESULT_READ_WAIT_S`] for one
 /// of the [`MAX_CONCURRENT_RESULT_READS`], then 503 with `Retry-After`.
 async fn result_read_turn(app: &Arc<App>) -> Result<OwnedSemaphorePermit, Problem> {
     let turn = Arc::clone(&app.result_reads).acquire_owned();
@@ -429,7 +430,7 @@ async fn result_read_turn(app: &Arc<App>) -> Result<OwnedSemaphorePermit, Proble
             "busy",
             "Busy",
             format!(
-                "{MAX_CONCURRENT_RESULT_READS} reads of whole results (results, plots, CSV) run                  at a time and none became free in {RESULT_READ_WAIT_S} s; try again later"
+                "{MAX_CONCURRENT_RESULT_READS} reads of stored results (results, plots, CSV) run at a time and none became free in {RESULT_READ_WAIT_S} s; try again later"
             ),
         )
         .retry_after(RESULT_READ_RETRY_AFTER_S)),
@@ -453,18 +454,45 @@ async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     .await
 }
 
-/// Something drawn from a successful job's stored result (a plot, the CSV), off the runtime.
+/// Something drawn from a successful job's stored result (a plot, the CSV), off the runtime:
+/// from the stored part `part` when the result has it (results stored before parts existed
+/// do not), else from the whole result.
 async fn render_result<T: Send + 'static>(
     app: &Arc<App>,
     id: &str,
+    part: Option<String>,
     render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
 ) -> Result<T, Problem> {
     let _turn = result_read_turn(app).await?;
-    let body = load_result(app, id).await?;
+    let stored_part = match part {
+        Some(name) => load_part(app, id, name).await?,
+        None => None,
+    };
+    let body = match stored_part {
+        Some(body) => body,
+        None => load_result(app, id).await?,
+    };
     blocking(move || {
         let result: ScenarioResult = serde_json::from_str(&body)
             .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
         render(&result)
+    })
+    .await
+}
+
+/// A part stored beside a successful job's result, if it has it. The caller holds a
+/// [`result_read_turn`].
+async fn load_part(app: &Arc<App>, id: &str, name: String) -> Result<Option<String>, Problem> {
+    let (app, id) = (Arc::clone(app), id.to_string());
+    blocking(move || {
+        let job = app
+            .store
+            .job(&id)?
+            .ok_or_else(|| Problem::no_such_job(&id))?;
+        if job.status != Status::Successful {
+            return Err(no_result(&job));
+        }
+        Ok(app.store.result_part(&id, &name)?)
     })
     .await
 }
@@ -492,18 +520,27 @@ pub async fn job_time_series_csv(
     id: Result<Path<String>, PathRejection>,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
-    let csv = render_result(&app, &id, |result| {
-        time_series_csv(result).ok_or_else(|| {
-            Problem::new(
+    let stored = {
+        let _turn = result_read_turn(&app).await?;
+        load_part(&app, &id, CSV_PART.to_string()).await?
+    };
+    let csv = match stored {
+        Some(csv) => csv,
+        None => {
+            render_result(&app, &id, None, |result| {
+                time_series_csv(result).ok_or_else(|| {
+                    Problem::new(
                 StatusCode::NOT_FOUND,
                 "no-time-series",
                 "No time series",
                 "the scenario did not ask for one: add \"time_series\": {\"rate_hz\": ...} to it",
             )
             .field("time_series", Value::Null)
-        })
-    })
-    .await?;
+                })
+            })
+            .await?
+        }
+    };
     Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/csv")], csv).into_response())
 }
 
@@ -522,7 +559,7 @@ pub async fn job_plot(
         )
         .field("channel", file));
     };
-    let svg = render_result(&app, &id, move |result| {
+    let svg = render_result(&app, &id, Some(plot_part(&channel)), move |result| {
         agrivib_report::plot::channel_svg(result, &channel).ok_or_else(|| {
             Problem::new(
                 StatusCode::NOT_FOUND,

@@ -41,7 +41,7 @@ pub struct App {
     pub store: Arc<Store>,
     pub queue: Arc<Queue>,
     pub token: Option<String>,
-    /// Turns for the reads that load a whole result ([`limits::MAX_CONCURRENT_RESULT_READS`]).
+    /// Turns for the reads of stored results, whole or a part ([`limits::MAX_CONCURRENT_RESULT_READS`]).
     pub result_reads: Arc<tokio::sync::Semaphore>,
 }
 

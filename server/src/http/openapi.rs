@@ -99,7 +99,7 @@ fn submission_responses(c: &mut Components, accepted: Value, what: &str) -> Valu
 }
 
 /// The operations that read or write the job store: each may answer 503 while the store's
-/// disk cannot serve it (and those reading a whole result, 503 `busy` when no turn came).
+/// disk cannot serve it (and those reading a stored result, 503 `busy` when no turn came).
 const STORE_OPERATIONS: [&str; 6] = [
     "list_jobs",
     "get_job",
@@ -111,7 +111,7 @@ const STORE_OPERATIONS: [&str; 6] = [
 
 fn store_unavailable(c: &mut Components, id: &str) -> Value {
     let busy = if matches!(id, "get_result" | "get_time_series_csv" | "get_plot") {
-        &format!(", or (`busy`) {MAX_CONCURRENT_RESULT_READS} reads of whole results were running and none ended within {RESULT_READ_WAIT_S} s")[..]
+        &format!(", or (`busy`) {MAX_CONCURRENT_RESULT_READS} reads of stored results were running and none ended within {RESULT_READ_WAIT_S} s")[..]
     } else {
         ""
     };

@@ -105,13 +105,13 @@ pub fn check_files(database: &Path) -> Result<bool, IntegrityError> {
         ));
     }
     if wal_len > 0 {
-        let bytes = std::fs::read(&wal).map_err(|e| {
+        let file = std::fs::File::open(&wal).map_err(|e| {
             integrity(
                 format!("the store's WAL {} cannot be read: {e}", wal.display()),
                 &wal,
             )
         })?;
-        check_wal(&bytes).map_err(|problem| {
+        check_wal_from(std::io::BufReader::new(file)).map_err(|problem| {
             integrity(
                 format!(
                     "the store's WAL {} is damaged: {problem}; SQLite would drop the \
@@ -153,48 +153,58 @@ fn be32(bytes: &[u8], at: usize) -> u32 {
 /// holds no commit (a commit is synced with every frame before it), so only a commit frame of
 /// this generation after the chain breaks is damage. Frames with other salts are stale ones of
 /// an earlier generation, which SQLite ignores by design.
+#[cfg(test)]
 pub fn check_wal(bytes: &[u8]) -> Result<(), String> {
-    if bytes.len() < WAL_HEADER_BYTES {
-        return Err(format!(
-            "{} bytes, shorter than its 32-byte header",
-            bytes.len()
-        ));
+    check_wal_from(bytes)
+}
+
+/// [`check_wal`] over a reader, a frame at a time (a WAL may be as large as the last
+/// transaction, and the check holds one frame).
+pub fn check_wal_from(mut wal: impl Read) -> Result<(), String> {
+    let mut header = [0u8; WAL_HEADER_BYTES];
+    let read = read_up_to(&mut wal, &mut header).map_err(|e| format!("reading it: {e}"))?;
+    if read < WAL_HEADER_BYTES {
+        return Err(format!("{read} bytes, shorter than its 32-byte header"));
     }
-    let magic = be32(bytes, 0);
+    let magic = be32(&header, 0);
     if magic & !1 != WAL_MAGIC {
         return Err(format!("its header's magic number is {magic:#010x}"));
     }
     let big_endian = magic & 1 == 1;
-    let version = be32(bytes, 4);
+    let version = be32(&header, 4);
     if version != WAL_VERSION {
         return Err(format!("its header's version is {version}"));
     }
-    let page_size = be32(bytes, 8) as usize;
+    let page_size = be32(&header, 8) as usize;
     if !(512..=65_536).contains(&page_size) || !page_size.is_power_of_two() {
         return Err(format!("its header's page size is {page_size}"));
     }
-    let salts = (be32(bytes, 16), be32(bytes, 20));
-    let mut sum = checksum(&bytes[..24], big_endian, (0, 0));
-    if sum != (be32(bytes, 24), be32(bytes, 28)) {
+    let salts = (be32(&header, 16), be32(&header, 20));
+    let mut sum = checksum(&header[..24], big_endian, (0, 0));
+    if sum != (be32(&header, 24), be32(&header, 28)) {
         return Err("its header fails its checksum".into());
     }
-    let frame_bytes = WAL_FRAME_HEADER_BYTES + page_size;
-    let frames = bytes[WAL_HEADER_BYTES..].chunks_exact(frame_bytes);
+    let mut frame = vec![0u8; WAL_FRAME_HEADER_BYTES + page_size];
     let mut chain_broken_at = None;
-    for (index, frame) in frames.enumerate() {
-        let frame_salts = (be32(frame, 8), be32(frame, 12));
+    for index in 0.. {
+        // A partly written last frame is a torn tail: it ends the WAL.
+        let read = read_up_to(&mut wal, &mut frame).map_err(|e| format!("reading it: {e}"))?;
+        if read < frame.len() {
+            break;
+        }
+        let frame_salts = (be32(&frame, 8), be32(&frame, 12));
         if frame_salts != salts {
             if chain_broken_at.is_none() {
                 chain_broken_at = Some(index);
             }
             continue;
         }
-        let commit = be32(frame, 4) != 0;
+        let commit = be32(&frame, 4) != 0;
         match chain_broken_at {
             None => {
                 sum = checksum(&frame[..8], big_endian, sum);
                 sum = checksum(&frame[WAL_FRAME_HEADER_BYTES..], big_endian, sum);
-                if sum != (be32(frame, 16), be32(frame, 20)) {
+                if sum != (be32(&frame, 16), be32(&frame, 20)) {
                     chain_broken_at = Some(index);
                 }
             }
@@ -210,6 +220,20 @@ pub fn check_wal(bytes: &[u8]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Fills `buffer` as far as the reader has bytes; returns how many it read.
+fn read_up_to(reader: &mut impl Read, buffer: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while filled < buffer.len() {
+        match reader.read(&mut buffer[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(filled)
 }
 
 /// Checks an open store: its tables are an agrivib store's, and `PRAGMA quick_check` finds

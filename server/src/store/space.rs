@@ -244,16 +244,22 @@ impl Store {
         })
     }
 
-    /// Why a result of `bytes` may not be stored, if it may not: over the per-job limit, over
-    /// what the quota has left (the store becomes full), or over the disk's free space (the
-    /// store goes into trouble).
-    pub(super) fn refusal(&self, connection: &Connection, bytes: u64) -> Option<String> {
+    /// Why a result of `result_bytes` (`bytes` with the parts stored beside it) may not be
+    /// stored, if it may not: the result over the per-job limit, or all of it over what the
+    /// quota has left (the store becomes full) or over the disk's free space (the store goes
+    /// into trouble).
+    pub(super) fn refusal(
+        &self,
+        connection: &Connection,
+        result_bytes: u64,
+        bytes: u64,
+    ) -> Option<String> {
         let limits = self.limits;
-        if bytes > limits.max_result_bytes {
+        if result_bytes > limits.max_result_bytes {
             return Some(format!(
                 "the result is {}, over the per-job limit of {} (--max-result-mb); ask for less \
                  (a shorter duration, a lower time_series rate, fewer outputs)",
-                megabytes(bytes),
+                megabytes(result_bytes),
                 megabytes(limits.max_result_bytes)
             ));
         }
@@ -261,7 +267,7 @@ impl Store {
         if used.saturating_add(bytes) > limits.max_store_bytes {
             let reason = format!(
                 "the store is full: it holds {} of its {} quota (--max-store-mb) and this result \
-                 is {}; delete finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
+                 takes {} with the copies its plots and CSV read; delete finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
                 megabytes(used),
                 megabytes(limits.max_store_bytes),
                 megabytes(bytes)
