@@ -237,3 +237,52 @@ fn heads_the_stack_refuses_are_problem_json() {
     assert!(text.starts_with("HTTP/1.1 422 "), "{text}");
     assert!(text.contains("HTTP/1.1 200 "), "{text}");
 }
+
+/// Writes `bytes` a few at a time, each write its own segment (no Nagle), so that the server
+/// reads the head in many small pieces.
+fn dribble(stream: &mut TcpStream, bytes: &[u8], piece: usize) {
+    stream.set_nodelay(true).unwrap();
+    for chunk in bytes.chunks(piece) {
+        stream.write_all(chunk).unwrap();
+        stream.flush().unwrap();
+    }
+}
+
+#[test]
+fn a_head_dribbled_in_small_pieces_is_read_and_judged_as_a_whole_one() {
+    let dir = TempDir::new("connections-dribble");
+    let server = LimitedServer::start(&dir, 1024);
+    // The head is only parsed again when a line end comes or a limit is crossed: the verdicts
+    // are those of the head sent at once.
+    let padding = "a".repeat(4000);
+    let request = format!(
+        "GET /healthz HTTP/1.1\r\nhost: x\r\nx-pad: {padding}\r\nconnection: close\r\n\r\n"
+    );
+    let mut stream = server.connect();
+    dribble(&mut stream, request.as_bytes(), 3);
+    let text = String::from_utf8_lossy(&read_to_close(&mut stream)).into_owned();
+    assert!(text.starts_with("HTTP/1.1 200 "), "{text}");
+    // A request line with no line end past its limit, and a header past the head's.
+    let mut stream = server.connect();
+    dribble(
+        &mut stream,
+        format!("GET /{}", "a".repeat(9000)).as_bytes(),
+        7,
+    );
+    let text = String::from_utf8_lossy(&read_to_close(&mut stream)).into_owned();
+    assert!(text.starts_with("HTTP/1.1 414 "), "{text}");
+    let mut stream = server.connect();
+    let big = format!(
+        "GET /healthz HTTP/1.1\r\nhost: x\r\nx-big: {}",
+        "a".repeat(20_000)
+    );
+    // The server stops reading at the limit and answers: the writes may then fail.
+    stream.set_nodelay(true).unwrap();
+    for chunk in big.as_bytes().chunks(11) {
+        if stream.write_all(chunk).is_err() {
+            break;
+        }
+    }
+    let text = String::from_utf8_lossy(&read_to_close(&mut stream)).into_owned();
+    assert!(text.starts_with("HTTP/1.1 431 "), "{text}");
+}

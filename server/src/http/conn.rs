@@ -383,7 +383,16 @@ impl GuardedIo {
                         // A head after the first: its time runs from its first byte.
                         self.head_deadline = Some(Instant::now() + self.settings.header_timeout);
                     }
+                    // The head is parsed again only when it may have changed its verdict (a
+                    // line end came, or a limit was crossed): a head dribbled a byte at a time
+                    // would otherwise be parsed once a byte, quadratic in its length.
+                    let before = self.head.len();
+                    let line_end = self.raw[..take].contains(&b'\n');
                     self.head.extend(self.raw.drain(..take));
+                    let crossed = |limit: usize| before <= limit && self.head.len() > limit;
+                    if !line_end && !crossed(MAX_REQUEST_LINE_BYTES) && !crossed(MAX_HEAD_BYTES) {
+                        return;
+                    }
                     match check_head(&self.head) {
                         Ok(None) => {
                             if !self.raw.is_empty() {
