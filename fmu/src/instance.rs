@@ -145,6 +145,7 @@ pub fn calculated_values(model: &Model) -> Vec<f64> {
             Calculated::EngineFrequency => p.engine_frequency(),
             Calculated::MotorFrequency => p.motor_frequency(),
             Calculated::NaturalFrequency(i) => f_n[i],
+            Calculated::StaticLoad(i) => model.space.vehicle.static_loads[i],
         })
         .collect()
 }

@@ -10,7 +10,7 @@
 //! | group | value reference | source |
 //! |---|---|---|
 //! | parameters | 1000 + i | `PARAMETER_TABLE[i]` |
-//! | calculated parameters | 2000 + k | `engine_frequency`, `motor_frequency`, `f_n_1..f_n_11` |
+//! | calculated parameters | 2000 + k | `engine_frequency`, `motor_frequency`, `f_n_1..f_n_11`, then `F_static_1..6` |
 //! | inputs | 3000 + i | `input_names()[i]` (the order of `u`) |
 //! | outputs | 4000 + i | `output_table()[i]` |
 //!
@@ -18,7 +18,7 @@
 
 use agrivib_model::parameters::{ParameterKind, ROAD_GRADES};
 use agrivib_model::state_space::{input_names, output_table, OutputKind};
-use agrivib_model::vehicle::DOF_COUNT;
+use agrivib_model::vehicle::{DOF_COUNT, WHEEL_COUNT};
 use agrivib_model::PARAMETER_TABLE;
 
 /// First value reference of each group.
@@ -29,8 +29,9 @@ pub const OUTPUT_BASE: u32 = 4000;
 /// Largest group size the scheme allows.
 pub const GROUP_SPAN: u32 = 1000;
 
-/// Number of calculated parameters: the two source frequencies and the natural frequencies.
-pub const CALCULATED_COUNT: usize = 2 + DOF_COUNT;
+/// Number of calculated parameters: the two source frequencies, the natural frequencies and
+/// the static tyre loads.
+pub const CALCULATED_COUNT: usize = 2 + DOF_COUNT + WHEEL_COUNT;
 
 /// The FMI base type of a variable; an enumeration is read and written as an Integer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -115,6 +116,8 @@ pub enum Calculated {
     MotorFrequency,
     /// `f_n_{k+1}`, ascending
     NaturalFrequency(usize),
+    /// `F_static_{i+1}`, the static load of tyre i + 1
+    StaticLoad(usize),
 }
 
 /// Where a variable's value lives.
@@ -193,14 +196,14 @@ impl VariableTable {
         group_len[0] = variables.len() - group_start[0];
 
         group_start[1] = variables.len();
-        for (k, (name, description)) in calculated_names().into_iter().enumerate() {
+        for (k, (name, description, unit)) in calculated_names().into_iter().enumerate() {
             variables.push(Variable {
                 name,
                 value_reference: CALCULATED_BASE + k as u32,
                 kind: VariableType::Real,
                 causality: Causality::CalculatedParameter,
                 source: Source::Calculated(k),
-                unit: "Hz".into(),
+                unit: unit.into(),
                 display_unit: None,
                 start: None,
                 description,
@@ -323,22 +326,36 @@ impl VariableTable {
     }
 }
 
-/// Names and descriptions of the calculated parameters, in value-reference order.
-fn calculated_names() -> Vec<(String, String)> {
+/// Names, descriptions and units of the calculated parameters, in value-reference order.
+fn calculated_names() -> Vec<(String, String, &'static str)> {
     let mut out = vec![
         (
             "engine_frequency".to_string(),
             "engine excitation frequency of eq. 1, n lambda Z / (60 tau)".to_string(),
+            "Hz",
         ),
         (
             "motor_frequency".to_string(),
             "motor excitation frequency of eq. 4, 2 n p / 60".to_string(),
+            "Hz",
         ),
     ];
     for k in 1..=DOF_COUNT {
         out.push((
             format!("f_n_{k}"),
             format!("undamped natural frequency {k} (ascending)"),
+            "Hz",
+        ));
+    }
+    // Appended after the natural frequencies: no published reference moves.
+    for i in 1..=WHEEL_COUNT {
+        out.push((
+            format!("F_static_{i}"),
+            format!(
+                "static load of tyre {i} on a level road, positive in compression \
+                 (K Y_s = -g M r; F_tyre_total_{i} = F_static_{i} + F_tyre_{i})"
+            ),
+            "N",
         ));
     }
     out
@@ -349,7 +366,8 @@ pub fn calculated(k: usize) -> Calculated {
     match k {
         0 => Calculated::EngineFrequency,
         1 => Calculated::MotorFrequency,
-        _ => Calculated::NaturalFrequency(k - 2),
+        k if k < 2 + DOF_COUNT => Calculated::NaturalFrequency(k - 2),
+        k => Calculated::StaticLoad(k - 2 - DOF_COUNT),
     }
 }
 

@@ -31,6 +31,12 @@ fn every_published_value_reference_is_unchanged() {
         ("F_hitch", 3020),
         ("z_cab", 4045),
         ("a_hitch", 4049),
+        // validity (issue 16), after the coupling ports
+        ("gravity", 1072),
+        ("F_static_1", 2013),
+        ("F_static_6", 2018),
+        ("F_tyre_total_1", 4050),
+        ("F_tyre_total_6", 4055),
     ] {
         assert_eq!(table.by_name(name).unwrap().value_reference, vr, "{name}");
     }

@@ -9,11 +9,13 @@
 //! - [`exact`]: exact discretisation by the matrix exponential.
 //! - [`response`]: modes, frequency response, spectral-method PSD.
 //! - [`road`]: the ISO 8608 random road and the blocks.
+//! - [`lift_off`]: where the linear tyres would pull on the road.
 //! - [`simulation`]: the stepper with the built-in sources, shared by FMU, server and CLI.
 //! - [`analysis`]: RMS, Welch PSD, peaks, ISO 2631-1 weighting.
 
 pub mod analysis;
 pub mod exact;
+pub mod lift_off;
 pub mod parameters;
 pub mod response;
 pub mod road;

@@ -36,6 +36,7 @@
 //! | `engine_force`, `motor_force` | 0 ..= 1e7 N | |
 //! | phases | -100 rad ..= 100 rad ([`MAX_PHASE`]) | |
 //! | `road_grade`, `road_seed`, flags | their codes | |
+//! | `gravity` | 0 ..= 100 m/s² | 0 leaves every static load 0; 100 is ten times the Earth's |
 
 use std::fmt;
 
@@ -247,6 +248,8 @@ parameters! {
     // Appended after the paper's parameters, so that no published position (FMU value
     // reference 1000 + index) moves.
     L_hitch: Real, M, None, 0.8, [0.01, 100.0], Positive, "hitch behind the rear axle (coupling port F_hitch)";
+    // Validity options (beyond the paper), appended after the coupling port.
+    gravity: Real, "m/s2", None, 9.81, [0.0, 100.0], NonNegative, "gravitational acceleration g of the static tyre loads F_static_1..6 (K Y_s = -g M r)";
 }
 
 /// Road grade names in the order of their code (index = `road_grade` value).

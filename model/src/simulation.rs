@@ -9,11 +9,12 @@
 //! velocity vary linearly between their exact values (first-order hold, integrated exactly).
 
 use crate::exact::{sin_cos, DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
+use crate::lift_off::LiftOffTally;
 use crate::parameters::{ParameterError, Parameters};
 use crate::road::{RandomRoad, Road, RoadProfileKey};
 use crate::state_space::{
     Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
-    ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
+    ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT, TYRE_TOTAL_OUTPUT,
 };
 use crate::vehicle::WHEEL_COUNT;
 use std::f64::consts::PI;
@@ -368,12 +369,14 @@ fn all_finite(values: &[f64]) -> bool {
 /// Some rows of the output equation `y = C x + D u`, each held contiguously, so that a run
 /// computes only the outputs it records. Row k gives the same value as
 /// `StateSpace::outputs_into` at `channels[k]`: `Σ_j C_ij x_j` and `Σ_j D_ij u_j` are summed in
-/// the same order, then added.
+/// the same order, then added (and the static load added to a total tyre load).
 #[derive(Debug, Clone)]
 pub struct OutputRows {
     channels: Vec<usize>,
     state_rows: Vec<[f64; STATE_COUNT]>,
     input_rows: Vec<[f64; INPUT_COUNT]>,
+    /// (row, constant part) of the rows with one (the total tyre loads)
+    static_parts: Vec<(usize, f64)>,
 }
 
 impl OutputRows {
@@ -398,6 +401,12 @@ impl OutputRows {
                 .iter()
                 .map(|&c| std::array::from_fn(|j| space.d[(c, j)]))
                 .collect(),
+            static_parts: channels
+                .iter()
+                .enumerate()
+                .filter(|(_, &c)| c >= TYRE_TOTAL_OUTPUT)
+                .map(|(k, &c)| (k, space.static_output(c)))
+                .collect(),
         }
     }
 
@@ -417,10 +426,13 @@ impl OutputRows {
     /// `y[k] = C[channels[k]] x + D[channels[k]] u`.
     #[inline]
     pub fn evaluate_into(&self, x: &State, u: &Input, y: &mut [f64]) {
-        for ((c, d), y) in self.state_rows.iter().zip(&self.input_rows).zip(y) {
+        for ((c, d), y) in self.state_rows.iter().zip(&self.input_rows).zip(&mut *y) {
             let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
             let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
             *y = from_state + from_inputs;
+        }
+        for &(k, part) in &self.static_parts {
+            y[k] += part;
         }
     }
 }
@@ -454,18 +466,40 @@ pub fn run(
     duration_s: f64,
     sample_rate_hz: f64,
     channels: &[usize],
-    mut progress: impl FnMut(f64) -> bool,
+    progress: impl FnMut(f64) -> bool,
 ) -> Result<Option<TimeSeries>, StepError> {
+    let run = run_observed(model, duration_s, sample_rate_hz, channels, None, progress)?;
+    Ok(run.map(|(series, _)| series))
+}
+
+/// [`run`], with the lift-off of the wheels tallied from sample `lift_off_from` on (the
+/// analysed record) when it is `Some`: the six total tyre loads are computed with the
+/// recorded outputs from the same inputs (six more output rows a sample), not stored.
+pub fn run_observed(
+    model: Arc<Model>,
+    duration_s: f64,
+    sample_rate_hz: f64,
+    channels: &[usize],
+    lift_off_from: Option<usize>,
+    mut progress: impl FnMut(f64) -> bool,
+) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
     let samples = (duration_s * sample_rate_hz).round() as usize;
     let h = 1.0 / sample_rate_hz;
-    let rows = OutputRows::new(&model.space, channels);
+    let recorded = channels.len();
+    let mut rows_of = channels.to_vec();
+    if lift_off_from.is_some() {
+        rows_of.extend((0..WHEEL_COUNT).map(|i| TYRE_TOTAL_OUTPUT + i));
+    }
+    let rows = OutputRows::new(&model.space, &rows_of);
+    let mut tally = lift_off_from.map(|_| LiftOffTally::default());
+    let tally_from = lift_off_from.unwrap_or(usize::MAX);
     let mut sim = Simulator::new(model);
     let zero = Input::zeros();
     let mut values: Vec<Vec<f64>> = channels
         .iter()
         .map(|_| Vec::with_capacity(samples + 1))
         .collect();
-    let mut y = vec![0.0; channels.len()];
+    let mut y = vec![0.0; rows_of.len()];
     // At least every 100th of the run and every PROGRESS_EVERY_SUBSTEPS exact sub-steps
     // (a few ms), so that a cancellation lands soon even when a sample takes many sub-steps.
     let substeps = sim.model().substeps(h).max(1);
@@ -479,18 +513,27 @@ pub fn run(
             sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
         }
         sim.selected_outputs_into(&zero, &rows, &mut y);
-        for (history, &v) in values.iter_mut().zip(&y) {
+        for (history, &v) in values.iter_mut().zip(&y[..recorded]) {
             history.push(v);
+        }
+        if let Some(tally) = tally.as_mut().filter(|_| k >= tally_from) {
+            tally.push(&y[recorded..]);
         }
         if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
             return Ok(None);
         }
     }
-    Ok(Some(TimeSeries {
-        sample_rate_hz,
-        channels: channels.to_vec(),
-        values,
-    }))
+    if let Some(tally) = tally.as_mut() {
+        tally.finish();
+    }
+    Ok(Some((
+        TimeSeries {
+            sample_rate_hz,
+            channels: channels.to_vec(),
+            values,
+        },
+        tally,
+    )))
 }
 
 #[cfg(test)]
@@ -741,6 +784,36 @@ mod tests {
                 assert_eq!(history[k], y[*c], "sample {k}");
             }
         }
+    }
+
+    #[test]
+    fn the_lift_off_tally_counts_the_total_tyre_loads_of_the_run() {
+        // A grade-E road at 30 km/h lifts the rear wheels (MODEL.md): the tally equals the
+        // count over the recorded total loads, and recording them changes nothing else.
+        let p = Parameters {
+            road_grade: 5.0,
+            ..Default::default()
+        };
+        let m = model(p);
+        let totals: Vec<usize> = (0..WHEEL_COUNT).map(|i| TYRE_TOTAL_OUTPUT + i).collect();
+        let mut channels = vec![0];
+        channels.extend(&totals);
+        let (fs, from) = (256.0, 512);
+        let (observed, tally) = run_observed(m.clone(), 20.0, fs, &[0], Some(from), |_| true)
+            .unwrap()
+            .unwrap();
+        let tally = tally.unwrap();
+        let plain = run(m, 20.0, fs, &channels, |_| true).unwrap().unwrap();
+        assert_eq!(observed.values[0], plain.values[0]);
+        let mut expected = LiftOffTally::default();
+        for k in from..plain.values[0].len() {
+            let loads: Vec<f64> = (1..=WHEEL_COUNT).map(|i| plain.values[i][k]).collect();
+            expected.push(&loads);
+        }
+        expected.finish();
+        assert_eq!(tally, expected);
+        assert_eq!(tally.samples, plain.values[0].len() - from);
+        assert!(tally.below[4] > 0, "grade E at 30 km/h lifts wheel 5");
     }
 
     #[test]

@@ -203,6 +203,18 @@ pub fn output_table() -> Vec<OutputInfo> {
         "m/s2",
         Feedthrough,
     );
+    // Validity outputs, appended after the coupling ports.
+    for i in 1..=WHEEL_COUNT {
+        push(
+            format!("F_tyre_total_{i}"),
+            format!(
+                "total load of tyre {i}, F_static_{i} + F_tyre_{i}, positive in compression \
+                 (below zero the linear model has the tyre pull on the road: lift-off)"
+            ),
+            "N",
+            Feedthrough,
+        );
+    }
     out
 }
 
@@ -211,7 +223,13 @@ pub fn output_table() -> Vec<OutputInfo> {
 pub const COUPLING_OUTPUT_COUNT: usize = 5;
 
 /// Number of outputs in [`output_table`].
-pub const OUTPUT_COUNT: usize = 4 + WHEEL_COUNT + 2 + 3 * DOF_COUNT + COUPLING_OUTPUT_COUNT;
+pub const OUTPUT_COUNT: usize =
+    4 + WHEEL_COUNT + 2 + 3 * DOF_COUNT + COUPLING_OUTPUT_COUNT + WHEEL_COUNT;
+
+/// Index of `F_tyre_1` in [`output_table`] (the dynamic tyre loads are six in a row).
+pub const TYRE_LOAD_OUTPUT: usize = 4;
+/// Index of `F_tyre_total_1` in [`output_table`] (the total tyre loads, the last six).
+pub const TYRE_TOTAL_OUTPUT: usize = OUTPUT_COUNT - WHEEL_COUNT;
 
 /// The index of an output by name.
 pub fn output_index(name: &str) -> Option<usize> {
@@ -226,9 +244,12 @@ pub struct StateSpace {
     pub b: InputMatrix,
     /// `M⁻¹`
     pub mass_inverse: Matrix11,
-    /// outputs `y = C x + D u`
+    /// outputs `y = C x + D u + y_static`
     pub c: OutputStateMatrix,
     pub d: OutputInputMatrix,
+    /// The outputs' constant part: the static tyre loads in the `F_tyre_total_i` rows, 0 in
+    /// every other (those are measured from static equilibrium).
+    pub static_outputs: [f64; WHEEL_COUNT],
 }
 
 impl StateSpace {
@@ -326,7 +347,17 @@ impl StateSpace {
                 row += 1;
             }
         }
+        // Total tyre loads: the dynamic rows, plus the static loads (the constant part).
+        debug_assert_eq!(row, TYRE_TOTAL_OUTPUT);
+        for i in 0..WHEEL_COUNT {
+            let dynamic = c.row(TYRE_LOAD_OUTPUT + i).into_owned();
+            c.row_mut(row).copy_from(&dynamic);
+            let dynamic = d.row(TYRE_LOAD_OUTPUT + i).into_owned();
+            d.row_mut(row).copy_from(&dynamic);
+            row += 1;
+        }
         debug_assert_eq!(row, OUTPUT_COUNT);
+        let static_outputs = v.static_loads;
         Ok(StateSpace {
             vehicle: v,
             a,
@@ -334,7 +365,15 @@ impl StateSpace {
             mass_inverse,
             c,
             d,
+            static_outputs,
         })
+    }
+
+    /// The constant part of output `index`: `F_static_i` for `F_tyre_total_i`, else 0.
+    pub fn static_output(&self, index: usize) -> f64 {
+        index
+            .checked_sub(TYRE_TOTAL_OUTPUT)
+            .map_or(0.0, |i| self.static_outputs[i])
     }
 
     /// All outputs for state `x` and inputs `u`.
@@ -345,8 +384,13 @@ impl StateSpace {
     }
 
     /// All outputs for state `x` and inputs `u`, written into `y` (length [`OUTPUT_COUNT`]).
+    /// The static loads are added to the total tyre loads only, so every other output is
+    /// `C x + D u` bit for bit.
     pub fn outputs_into(&self, x: &State, u: &Input, y: &mut [f64]) {
         y.copy_from_slice((self.c * x + self.d * u).as_slice());
+        for (y, s) in y[TYRE_TOTAL_OUTPUT..].iter_mut().zip(&self.static_outputs) {
+            *y += s;
+        }
     }
 }
 
@@ -401,6 +445,37 @@ mod tests {
     }
 
     #[test]
+    fn total_tyre_loads_are_the_static_plus_the_dynamic_loads() {
+        let ss = StateSpace::new(&Parameters::default()).unwrap();
+        let x = State::from_fn(|i, _| ((i * 7 + 3) % 11) as f64 * 1e-3 - 4e-3);
+        let u = Input::from_fn(|i, _| ((i * 5 + 1) % 13) as f64 * 1e-3);
+        let y = ss.outputs(&x, &u);
+        let table = output_table();
+        for i in 0..WHEEL_COUNT {
+            assert_eq!(
+                table[TYRE_LOAD_OUTPUT + i].name,
+                format!("F_tyre_{}", i + 1)
+            );
+            assert_eq!(
+                table[TYRE_TOTAL_OUTPUT + i].name,
+                format!("F_tyre_total_{}", i + 1)
+            );
+            let (dynamic, total) = (y[TYRE_LOAD_OUTPUT + i], y[TYRE_TOTAL_OUTPUT + i]);
+            assert_eq!(total, dynamic + ss.vehicle.static_loads[i]);
+            assert_eq!(
+                ss.static_output(TYRE_TOTAL_OUTPUT + i),
+                ss.vehicle.static_loads[i]
+            );
+        }
+        // At rest on a level road each tyre carries its static load; nothing else moves.
+        let y = ss.outputs(&State::zeros(), &Input::zeros());
+        for (k, value) in y.iter().enumerate() {
+            let expected = ss.static_output(k);
+            assert_eq!(*value, expected, "{}", table[k].name);
+        }
+    }
+
+    #[test]
     fn the_coupling_ports_are_appended_and_act_at_their_points() {
         // Every earlier input and output keeps its position (value references follow them).
         let names: Vec<String> = input_names().into_iter().map(|n| n.0).collect();
@@ -410,9 +485,10 @@ mod tests {
         let outputs = output_table();
         assert_eq!(outputs[0].name, "a_cab");
         assert_eq!(
-            outputs[OUTPUT_COUNT - COUPLING_OUTPUT_COUNT - 1].name,
+            outputs[TYRE_TOTAL_OUTPUT - COUPLING_OUTPUT_COUNT - 1].name,
             "theta_e_ddot"
         );
+        assert_eq!(outputs[TYRE_TOTAL_OUTPUT - 1].name, "a_hitch");
         // F_cab is the force on the front frame at (L6, 0): its generalized force is the cab
         // row (virtual work), so its static response equals that of a unit force there.
         let p = Parameters::default();

@@ -224,6 +224,15 @@ pub struct Vehicle {
     pub hitch_row: Row,
     pub suspension_rows: [Row; 2],
     pub rear_frame_row: Row,
+    /// Static tyre loads `F_static_1..6`, N, positive in compression (see
+    /// [`Vehicle::static_tyre_loads`]).
+    pub static_loads: [f64; WHEEL_COUNT],
+}
+
+/// The rigid unit vertical translation r: `z_a`, `z_w1`, `z_w2` and `z_e` = 1, the rest 0
+/// (every point of every body rises by 1; the beams and rotations stay).
+pub fn rigid_vertical_translation() -> Row {
+    unit(Z_A) + unit(Z_W1) + unit(Z_W2) + unit(Z_E)
 }
 
 impl Vehicle {
@@ -257,7 +266,7 @@ impl Vehicle {
             road_damping.set_column(i - 1, &(p.tyre_damping(i) * a));
         }
 
-        let vehicle = Vehicle {
+        let mut vehicle = Vehicle {
             parameters: *p,
             mass,
             stiffness,
@@ -271,10 +280,42 @@ impl Vehicle {
             hitch_row: pts.hitch(),
             suspension_rows: [pts.suspension_top(true), pts.suspension_top(false)],
             rear_frame_row: pts.bogie_pivot(true),
+            static_loads: [0.0; WHEEL_COUNT],
         };
         check_positive_definite(&vehicle.mass, "M", p)?;
         check_positive_definite(&vehicle.stiffness, "K", p)?;
+        vehicle.static_loads = vehicle.static_tyre_loads();
         Ok(vehicle)
+    }
+
+    /// Total mass, `rᵀ M r`, kg: every body's mass (the rotational inertias do not translate).
+    pub fn total_mass(&self) -> f64 {
+        let r = rigid_vertical_translation();
+        (r.transpose() * self.mass * r)[0]
+    }
+
+    /// The static deflection under gravity: `Y_s` solving `K Y_s = -g M r` (from the
+    /// unloaded springs to static equilibrium, m and rad), from the same matrices as the
+    /// dynamics, so that the static loads need no second description of the geometry.
+    pub fn static_deflection(&self) -> Row {
+        let g = self.parameters.gravity;
+        let weight = -g * (self.mass * rigid_vertical_translation());
+        // K is symmetric positive definite (checked in `new`).
+        self.stiffness
+            .cholesky()
+            .expect("K was checked positive definite")
+            .solve(&weight)
+    }
+
+    /// Static tyre loads `F_static_i = -K(6+i) a_i·Y_s`, N, positive in compression: what each
+    /// tyre carries at rest on a level road. The vehicle is statically determinate on its
+    /// tyres (two articulated frames, two beams), so these depend on the geometry and the
+    /// masses only, not on the spring rates.
+    pub fn static_tyre_loads(&self) -> [f64; WHEEL_COUNT] {
+        let y_s = self.static_deflection();
+        std::array::from_fn(|c| {
+            -self.parameters.tyre_stiffness(c + 1) * self.wheel_rows.column(c).dot(&y_s)
+        })
     }
 
     /// Dynamic tyre load of wheel i (1..=6) row: `F = K(6+i)(q_i - a_i·Y) + C(6+i)(q̇_i - a_i·Ẏ)`.
@@ -423,6 +464,115 @@ mod tests {
             assert!((loads[2] - loads[4]).abs() < 1e-9 * force);
             assert!((loads[3] - loads[5]).abs() < 1e-9 * force);
         }
+    }
+
+    /// Hand statics of the geometry, with no matrix: the frames (M0 at G, the engine at its
+    /// x on the centre line) rest on the front suspensions at `L1` and the bogie pivots at
+    /// `-(L2 + L3/2)`, each pair sharing its load equally (every sprung mass is on the
+    /// centre line); a front wheel adds its own weight; a beam, pivoted at its middle, gives
+    /// each of its wheels half the pivot load plus that wheel's weight.
+    fn hand_statics(p: &Parameters) -> [f64; WHEEL_COUNT] {
+        let g = p.gravity;
+        let x_engine = p.L6 + p.L8 + p.L9 / 2.0;
+        let (x_front, x_pivot) = (p.L1, -(p.L2 + p.L3 / 2.0));
+        let body = g * (p.M0 + p.Me);
+        let body_moment = g * p.Me * x_engine; // about G, of the weights
+                                               // F_f + F_r = body, F_f x_front + F_r x_pivot = body_moment
+        let front = (body_moment - body * x_pivot) / (x_front - x_pivot);
+        let rear = body - front;
+        let m = |i| p.wheel_mass(i);
+        [
+            front / 2.0 + g * m(1),
+            front / 2.0 + g * m(2),
+            rear / 4.0 + g * m(3),
+            rear / 4.0 + g * m(4),
+            rear / 4.0 + g * m(5),
+            rear / 4.0 + g * m(6),
+        ]
+    }
+
+    fn unequal_parameters() -> Parameters {
+        Parameters {
+            M0: 9000.0,
+            Me: 1200.0,
+            M1: 500.0,
+            M2: 620.0,
+            M3: 480.0,
+            M4: 700.0,
+            M5: 530.0,
+            M6: 410.0,
+            L1: 2.4,
+            L2: 1.1,
+            L3: 1.7,
+            L4: 1.8,
+            L5: 2.2,
+            L6: 0.9,
+            L8: 0.5,
+            L9: 1.3,
+            K1: 300e3,
+            K7: 0.8e6,
+            K10: 1.4e6,
+            gravity: 9.80665,
+            ..Parameters::default()
+        }
+    }
+
+    #[test]
+    fn static_loads_are_the_hand_statics_and_the_defaults() {
+        for p in [Parameters::default(), unequal_parameters()] {
+            let v = Vehicle::new(&p).unwrap();
+            let expected = hand_statics(&p);
+            for i in 0..WHEEL_COUNT {
+                assert!(
+                    (v.static_loads[i] - expected[i]).abs() < 1e-9 * expected[i],
+                    "wheel {}: {} vs hand statics {}",
+                    i + 1,
+                    v.static_loads[i],
+                    expected[i]
+                );
+            }
+        }
+        // The spec's defaults, to its four digits: 37.98 kN and 18.04 kN.
+        let loads = vehicle().static_loads;
+        for (i, load) in loads.iter().enumerate() {
+            let kn = if i < 2 { 37.98 } else { 18.04 };
+            assert!((load / 1e3 - kn).abs() < 0.005, "wheel {}: {load}", i + 1);
+        }
+        assert!((loads.iter().sum::<f64>() / 1e3 - 148.13).abs() < 0.005);
+    }
+
+    #[test]
+    fn static_loads_carry_the_weight_and_balance_the_moments_about_g() {
+        for p in [Parameters::default(), unequal_parameters()] {
+            let v = Vehicle::new(&p).unwrap();
+            let g = p.gravity;
+            let total_mass = p.M0 + p.Me + (1..=6).map(|i| p.wheel_mass(i)).sum::<f64>();
+            assert!((v.total_mass() - total_mass).abs() < 1e-9 * total_mass);
+            let loads = v.static_loads;
+            let weight = g * total_mass;
+            assert!((loads.iter().sum::<f64>() - weight).abs() < 1e-9 * weight);
+            // Wheel positions (x forward, y left) and the weights' moments about G.
+            let x = [p.L1, p.L1, -p.L2, -p.L2, -(p.L2 + p.L3), -(p.L2 + p.L3)];
+            let y = [p.L4, -p.L4, p.L5, -p.L5, p.L5, -p.L5].map(|w| w / 2.0);
+            let x_engine = p.L6 + p.L8 + p.L9 / 2.0;
+            let pitch_weights =
+                g * (p.Me * x_engine + (1..=6).map(|i| p.wheel_mass(i) * x[i - 1]).sum::<f64>());
+            let roll_weights = g * (1..=6).map(|i| p.wheel_mass(i) * y[i - 1]).sum::<f64>();
+            let pitch: f64 = loads.iter().zip(x).map(|(f, x)| f * x).sum();
+            let roll: f64 = loads.iter().zip(y).map(|(f, y)| f * y).sum();
+            assert!(
+                (pitch - pitch_weights).abs() < 1e-9 * weight,
+                "pitch {pitch}"
+            );
+            assert!((roll - roll_weights).abs() < 1e-9 * weight, "roll {roll}");
+        }
+        // No gravity, no load.
+        let v = Vehicle::new(&Parameters {
+            gravity: 0.0,
+            ..Parameters::default()
+        })
+        .unwrap();
+        assert_eq!(v.static_loads, [0.0; WHEEL_COUNT]);
     }
 
     #[test]

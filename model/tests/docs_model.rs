@@ -208,7 +208,32 @@ fn sections() -> Vec<(&'static str, String)> {
         ("grades", grades()),
         ("derived", derived()),
         ("natural-frequencies", natural()),
+        ("static-loads", static_loads()),
     ]
+}
+
+/// The static tyre loads at the defaults, kN to 4 significant digits, and their sum.
+fn static_loads() -> String {
+    let v = Vehicle::new(&Parameters::default()).unwrap();
+    let mut out = String::from("| tyre | F_static, kN |\n|---|---|\n");
+    for (i, load) in v.static_loads.iter().enumerate() {
+        writeln!(
+            out,
+            "| `F_static_{}` | {} |",
+            i + 1,
+            significant4(load / 1e3)
+        )
+        .unwrap();
+    }
+    let total: f64 = v.static_loads.iter().sum();
+    writeln!(
+        out,
+        "| sum (g × {} kg) | {} |",
+        number(v.total_mass()),
+        significant4(total / 1e3)
+    )
+    .unwrap();
+    out
 }
 
 /// The document with the section `name` replaced by `content`, or why it cannot be.

@@ -145,10 +145,14 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
         .max(1e-300);
     let limit = chart::tidy_limit(peak);
     let settle = sides[0].run.analysis.settle_s.min(duration);
-    let x_title = if settle > 0.0 {
-        "time from rest, s (shaded: settle time, left out of the statistics)"
-    } else {
-        "time from rest, s"
+    let bands = lift_off_bands(sides);
+    let x_title = match (settle > 0.0, bands.is_empty()) {
+        (true, true) => "time from rest, s (shaded: settle time, left out of the statistics)",
+        (true, false) => {
+            "time from rest, s (grey: settle time, left out of the statistics; red: a wheel off the ground)"
+        }
+        (false, true) => "time from rest, s",
+        (false, false) => "time from rest, s (red: a wheel off the ground)",
     };
     let mut chart = Chart::new(
         "time history",
@@ -161,6 +165,19 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
             from: 0.0,
             to: settle,
             label: "settle".into(),
+            fill: chart::SETTLE_FILL,
+        });
+    }
+    for (k, (from, to)) in bands.into_iter().enumerate() {
+        chart = chart.shade(Shade {
+            from,
+            to,
+            label: if k == 0 {
+                "lift-off".into()
+            } else {
+                String::new()
+            },
+            fill: chart::LIFT_OFF_FILL,
         });
     }
     // The chart draws a long history as the min/max envelope of each pixel column.
@@ -176,6 +193,23 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
         chart = chart.series(Series::new("", points).colour(COLOURS[i]));
     }
     chart
+}
+
+/// The times, s from rest, in which a wheel of any side is off the ground (its total tyre
+/// load below zero): each run of samples widened by half a sample on either side, so that a
+/// single sample shows.
+fn lift_off_bands(sides: &[Side]) -> Vec<(f64, f64)> {
+    let mut bands: Vec<(f64, f64)> = sides
+        .iter()
+        .filter_map(|s| {
+            let half = 0.5 / s.run.analysis.sample_rate_hz;
+            let l = s.run.lift_off.as_ref()?;
+            Some(l.intervals_s.iter().map(move |[a, b]| (a - half, b + half)))
+        })
+        .flatten()
+        .collect();
+    bands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    bands
 }
 
 fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
@@ -387,6 +421,7 @@ mod tests {
             },
             channels: BTreeMap::from([("a_cab".to_string(), channel)]),
             time_series,
+            lift_off: None,
         }
     }
 
@@ -409,6 +444,42 @@ mod tests {
         assert!(svg.contains("No time history"));
         assert_eq!(svg.matches("<polyline").count(), 2);
         assert!(channel_svg(&result(true), "no_such").is_none());
+    }
+
+    #[test]
+    fn lift_off_is_shaded_where_a_wheel_is_off_the_ground() {
+        let mut r = run(true);
+        let wheel = |share: f64| agrivib_scenarios::WheelLiftOff {
+            static_load_n: 18e3,
+            share,
+            first_s: (share > 0.0).then_some(0.2),
+            min_total_load_n: -1e3,
+        };
+        r.lift_off = Some(agrivib_scenarios::LiftOff {
+            wheels: vec![
+                wheel(0.4),
+                wheel(0.0),
+                wheel(0.0),
+                wheel(0.0),
+                wheel(0.0),
+                wheel(0.0),
+            ],
+            intervals_s: vec![[0.2, 0.2], [0.3, 0.4]],
+            intervals_left_off: 0,
+            warning: Some("lift-off".into()),
+        });
+        let svg = channel_svg(&ScenarioResult::Run(Box::new(r)), "a_cab").unwrap();
+        let fill = format!("fill=\"{}\"", chart::LIFT_OFF_FILL);
+        assert_eq!(svg.matches(&fill).count(), 2, "one band a run of samples");
+        assert!(svg.contains("red: a wheel off the ground"));
+        assert_eq!(
+            svg.matches(">lift-off<").count(),
+            1,
+            "the first band is labelled"
+        );
+        // without lift-off, no band
+        let svg = channel_svg(&result(true), "a_cab").unwrap();
+        assert!(!svg.contains(&fill) && !svg.contains("off the ground"));
     }
 
     #[test]

@@ -36,8 +36,8 @@ pub use request::{
     ScenarioRequest, Sweep,
 };
 pub use result::{
-    ChannelResult, CompareResult, Peak, PsdResult, PsdSettings, Ratio, RideBand, RunResult,
-    ScenarioResult, TimeSeries, Tone,
+    ChannelResult, CompareResult, LiftOff, Peak, PsdResult, PsdSettings, Ratio, RideBand,
+    RunResult, ScenarioResult, TimeSeries, Tone, WheelLiftOff,
 };
 pub use run::run;
 pub use series::{time_series_columns, time_series_csv, TimeSeriesColumns};

@@ -36,6 +36,42 @@ pub struct RunResult {
     /// Only when the scenario asks for it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_series: Option<TimeSeries>,
+    /// Where the linear model's tyres would pull on the road, over the analysed time (time
+    /// method; the spectral method has no time history and leaves it out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_off: Option<LiftOff>,
+}
+
+/// Lift-off over the analysed time: a wheel is off the ground at a sample where its total
+/// load `F_tyre_total_i = F_static_i + F_tyre_i` is below zero, and there the linear model
+/// (which lets a tyre pull) is not physical.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LiftOff {
+    /// Wheels 1 … 6 (1 front left, 2 front right, 3 middle left, … 6 rear right).
+    pub wheels: Vec<WheelLiftOff>,
+    /// `[start, end]`, s from rest, of each run of samples in which at least one wheel is off
+    /// the ground, in order (the first 1000).
+    pub intervals_s: Vec<[f64; 2]>,
+    /// Runs after the first 1000, not listed.
+    pub intervals_left_off: usize,
+    /// Set when any wheel's share is above zero: says which wheels and how much.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warning: Option<String>,
+}
+
+/// One wheel's lift-off over the analysed time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WheelLiftOff {
+    /// Static load `F_static_i`, N (positive in compression).
+    pub static_load_n: f64,
+    /// Share of the analysed samples with the total load below zero, 0 … 1.
+    pub share: f64,
+    /// Time from rest of the first of them, s (null when none).
+    pub first_s: Option<f64>,
+    /// Smallest total load `F_tyre_total_i` over the analysed time, N.
+    pub min_total_load_n: f64,
 }
 
 /// Frequencies of the built-in tones (whether on or not), Hz.

@@ -32,6 +32,7 @@ use agrivib_model::analysis::{
     band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
     welch_psd_many_until, wk_weighting, Psd, WelchSettings,
 };
+use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
 use agrivib_model::road::{grade_gq_n0, road_psd};
 use agrivib_model::state_space::ENGINE_FORCE;
@@ -152,21 +153,24 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         .iter()
         .map(|o| output_index(o).ok_or_else(|| failed(format!("unknown output {o}"))))
         .collect::<Result<_, _>>()?;
-    let (channel_results, natural, series, mut timings) = match s.method {
+    let (channel_results, natural, series, mut timings, lift_off) = match s.method {
         Method::Time => {
             let model = Arc::new(Model::with_road_profile(&p, road_profile).map_err(failed)?);
             let natural = natural_frequencies(&model.space.vehicle);
             let build_s = started.elapsed().as_secs_f64();
             let t = Instant::now();
-            let histories = agrivib_model::simulation::run(
+            let static_loads = model.space.vehicle.static_loads;
+            let (histories, tally) = agrivib_model::simulation::run_observed(
                 model,
                 s.duration_s,
                 s.sample_rate_hz,
                 &channels,
+                Some(s.settle_samples()),
                 |f| progress(SIMULATE_SHARE * f),
             )
             .map_err(failed)?
             .ok_or(RunError::Cancelled)?;
+            let lift_off = tally.map(|t| lift_off(s, &t, &static_loads));
             let simulate_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let skip = s.settle_samples();
@@ -187,7 +191,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
                 analyse_s: t.elapsed().as_secs_f64(),
                 total_s: 0.0,
             };
-            (results, natural, series, timings)
+            (results, natural, series, timings, lift_off)
         }
         Method::Spectral => {
             let space = StateSpace::new(&p).map_err(failed)?;
@@ -201,7 +205,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
                 analyse_s: t.elapsed().as_secs_f64(),
                 total_s: 0.0,
             };
-            (results, natural, None, timings)
+            (results, natural, None, timings, None)
         }
     };
     timings.total_s = started.elapsed().as_secs_f64();
@@ -225,7 +229,46 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         timings,
         channels: channel_results,
         time_series: series,
+        lift_off,
     })
+}
+
+/// The lift-off report of a tally over the analysed samples (from `settle_samples()` on).
+fn lift_off(s: &Scenario, t: &LiftOffTally, static_loads: &[f64; 6]) -> LiftOff {
+    let fs = s.sample_rate_hz;
+    let time_of = |k: usize| (s.settle_samples() + k) as f64 / fs;
+    let shares = t.shares();
+    let wheels = (0..6)
+        .map(|i| WheelLiftOff {
+            static_load_n: static_loads[i],
+            share: shares[i],
+            first_s: t.first[i].map(time_of),
+            min_total_load_n: t.min_load[i],
+        })
+        .collect();
+    let lifted: Vec<String> = shares
+        .iter()
+        .enumerate()
+        .filter(|(_, &share)| share > 0.0)
+        .map(|(i, share)| format!("wheel {} {:.3} %", i + 1, 100.0 * share))
+        .collect();
+    let warning = (!lifted.is_empty()).then(|| {
+        format!(
+            "lift-off: the total tyre load falls below zero ({} of the analysed time); there \
+             the linear model has the tyre pull on the road and its results are not physical",
+            lifted.join(", ")
+        )
+    });
+    LiftOff {
+        wheels,
+        intervals_s: t
+            .intervals
+            .iter()
+            .map(|&[a, b]| [time_of(a), time_of(b)])
+            .collect(),
+        intervals_left_off: t.intervals_left_off,
+        warning,
+    }
 }
 
 /// The statistics, comfort measures, PSD and peaks of each history after the settle time

@@ -758,3 +758,61 @@ fn results_parse_back_into_their_types() {
         assert_eq!(back.scenario(), &s);
     }
 }
+
+#[test]
+fn lift_off_is_reported_per_wheel_from_the_total_tyre_loads() {
+    // A grade-E road at 30 km/h lifts the rear wheels (the linear model's tyres pull): the
+    // report equals a count over the F_tyre_total histories of the analysed time, and
+    // warns. `gravity` is a parameter like any other.
+    let totals: Vec<String> = (1..=6).map(|i| format!("F_tyre_total_{i}")).collect();
+    let s = parse(&doc(json!({"grade": "E", "duration_s": 20, "settle_s": 2,
+        "outputs": totals, "time_series": {}, "parameters": {"gravity": 9.81}})));
+    let r = single(run_quietly(&s));
+    let l = r.lift_off.as_ref().expect("a time run reports lift-off");
+    let series = r.time_series.as_ref().unwrap().channels.as_ref().unwrap();
+    let skip = s.settle_samples();
+    let fs = s.sample_rate_hz;
+    let mut any = Vec::new();
+    for (i, w) in l.wheels.iter().enumerate() {
+        let analysed = &series[&totals[i]][skip..];
+        let below = analysed.iter().filter(|&&f| f < 0.0).count();
+        assert_eq!(
+            w.share,
+            below as f64 / analysed.len() as f64,
+            "wheel {}",
+            i + 1
+        );
+        let first = analysed.iter().position(|&f| f < 0.0);
+        assert_eq!(w.first_s, first.map(|k| (skip + k) as f64 / fs));
+        let min = analysed.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(w.min_total_load_n, min);
+        // the static load, from the model (MODEL.md: 37.98 kN front, 18.04 kN rear)
+        let kn = if i < 2 { 37.98 } else { 18.04 };
+        assert!((w.static_load_n / 1e3 - kn).abs() < 0.005);
+        if below > 0 {
+            any.push(i + 1);
+        }
+    }
+    assert!(any.contains(&5), "grade E at 30 km/h lifts wheel 5: {l:?}");
+    let warning = l.warning.as_deref().unwrap();
+    assert!(
+        warning.contains("wheel 5") && warning.contains("lift-off"),
+        "{warning}"
+    );
+    // each interval is a run of lifted samples, inside the analysed time
+    for [a, b] in &l.intervals_s {
+        assert!(*a >= s.settle_s() && a <= b && *b <= s.duration_s);
+        let k = (a * fs).round() as usize;
+        assert!((0..6).any(|i| series[&totals[i]][k] < 0.0));
+    }
+    // A smooth road: no lift-off, no warning; the spectral method has no history.
+    let calm = single(run_quietly(&parse(&doc(json!({"grade": "A"})))));
+    let l = calm.lift_off.unwrap();
+    assert!(l.warning.is_none() && l.intervals_s.is_empty());
+    assert!(l
+        .wheels
+        .iter()
+        .all(|w| w.share == 0.0 && w.first_s.is_none()));
+    let spectral = single(run_quietly(&parse(&doc(json!({"method": "spectral"})))));
+    assert!(spectral.lift_off.is_none());
+}

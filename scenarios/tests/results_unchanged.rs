@@ -25,11 +25,33 @@ fn stored(name: &str) -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// Fields added to the results since they were stored, each checked by its own tests: the
+/// comparison leaves them out of the new result (and only them), so that every stored field
+/// must still be there with its value.
+const ADDED_FIELDS: &[&str] = &[
+    // issue 16: lift-off over the analysed time (scenarios/src/tests.rs)
+    "lift_off",
+];
+
 /// Removes every `timings` member (wall-clock, not a function of the scenario).
 fn without_timings(v: &mut Value) {
     if let Value::Object(map) = v {
         map.remove("timings");
         map.values_mut().for_each(without_timings);
+    }
+}
+
+/// Removes the [`ADDED_FIELDS`] of the results (a run's, or a compare side's).
+fn without_added_fields(v: &mut Value) {
+    if let Value::Object(map) = v {
+        for field in ADDED_FIELDS {
+            map.remove(*field);
+        }
+        for side in ["coupled", "road_only"] {
+            if let Some(side) = map.get_mut(side) {
+                without_added_fields(side);
+            }
+        }
     }
 }
 
@@ -117,6 +139,11 @@ fn check(name: &str, request: Value) {
     let mut before = stored(name);
     without_timings(&mut now);
     without_timings(&mut before);
+    assert!(
+        ADDED_FIELDS.iter().all(|f| before.get(*f).is_none()),
+        "{name}: a stored result already has an added field"
+    );
+    without_added_fields(&mut now);
     if let Err(e) = compare("", &before, &now, None) {
         panic!("{name}: {e}");
     }

@@ -144,6 +144,19 @@ fn typed_parameters_and_calculated_parameters() {
         let got = i.get(&format!("f_n_{}", k + 1));
         assert!((got - f).abs() < 6e-3, "f_n_{}: {got} vs {f}", k + 1);
     }
+    // the static tyre loads (MODEL.md: 37.98 kN front, 18.04 kN middle and rear), which
+    // follow gravity
+    for (k, kn) in [37.98, 37.98, 18.04, 18.04, 18.04, 18.04]
+        .iter()
+        .enumerate()
+    {
+        let got = i.get(&format!("F_static_{}", k + 1)) / 1e3;
+        assert!((got - kn).abs() < 0.005, "F_static_{}: {got} kN", k + 1);
+    }
+    let front = i.get("F_static_1");
+    assert_eq!(i.set_parameter("gravity", 9.81 / 2.0), OK);
+    assert!((i.get("F_static_1") - front / 2.0).abs() < 1e-9 * front);
+    assert_eq!(i.set_parameter("gravity", 9.81), OK);
     assert_eq!(i.set_parameter("road_grade", 4.0), OK);
     assert_eq!(i.set_parameter("engine_excitation", 1.0), OK);
     assert_eq!(i.set_parameter("engine_speed", 2000.0), OK);

@@ -46,6 +46,16 @@ fn every_endpoint_answers() {
         11
     );
     assert!(!model["damped_modes"].as_array().unwrap().is_empty());
+    // The static tyre loads: six, carrying the weight of the default vehicle (15.1 t).
+    let loads: Vec<f64> = model["static_tyre_loads_n"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(loads.len(), 6);
+    let total_mass = 11000.0 + 800.0 + 6.0 * 550.0;
+    assert!((loads.iter().sum::<f64>() - 9.81 * total_mass).abs() < 1e-6 * 9.81 * total_mass);
 
     let scenarios = client.get("/v1/scenarios").json();
     let names: Vec<&str> = scenarios["scenarios"]

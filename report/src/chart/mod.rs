@@ -154,7 +154,14 @@ pub struct Shade {
     pub from: f64,
     pub to: f64,
     pub label: String,
+    /// fill colour (`#rrggbb`)
+    pub fill: &'static str,
 }
+
+/// The fill of a settle-time shade (grey).
+pub const SETTLE_FILL: &str = "#f0f0f0";
+/// The fill of a lift-off band (pale red).
+pub const LIFT_OFF_FILL: &str = "#f8d0d0";
 
 /// A chart: one plot area, its series and marks.
 #[derive(Debug, Clone, PartialEq)]
@@ -357,6 +364,7 @@ mod tests {
                 from: 0.0,
                 to: 0.5,
                 label: "settle".into(),
+                fill: SETTLE_FILL,
             })
             .mark(Mark::Rule {
                 x: 1.5,

@@ -50,10 +50,11 @@ impl Chart {
             if b > a {
                 let _ = write!(
                     svg,
-                    r##"<rect x="{a:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="#f0f0f0"/>"##,
+                    r##"<rect x="{a:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}"/>"##,
                     area.top,
                     b - a,
-                    area.height
+                    area.height,
+                    shade.fill
                 );
                 if !shade.label.is_empty() {
                     text(svg, a + 4.0, area.top + 14.0, "start", 11.0, &shade.label);

@@ -206,6 +206,12 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         num_digits(rms_of(road, "a_rear_frame")? / rms_of(road, "a_cab")?, 3),
         num_digits(stated::TABLE_1[2].3 / stated::TABLE_1[0].3, 3),
     ));
+    out.text("Where the linear model stops being true in these runs (the paper does not say):");
+    out.comparison(&[lift_off_row(&[
+        ("as it is", full),
+        ("engine and motors off", road),
+        (&format!("off, {} m edges", val(WIDE_BLOCK_EDGE_M)), wide),
+    ])?]);
     out.summary(
         "Table 1: RMS at four points, two blocks",
         "no",

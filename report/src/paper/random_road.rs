@@ -23,6 +23,8 @@ struct Runs {
     /// Resolution and segment count of the Welch estimates.
     df: f64,
     segments: f64,
+    /// The lift-off row of both sides.
+    lift_off: [String; 5],
 }
 
 impl Runs {
@@ -56,7 +58,12 @@ impl Runs {
                 ))
             }
         };
+        let lift_off = lift_off_row(&[
+            ("with engine and motors", &compare.coupled),
+            ("road only", &compare.road_only),
+        ])?;
         Ok(Runs {
+            lift_off,
             s: compare_s,
             coupled,
             road_only,
@@ -176,6 +183,7 @@ fn fig4(out: &mut Output, r: &Runs) {
                 num_digits(paper_psd_rms * crest_r, 3)
             ),
         ),
+        r.lift_off.clone(),
     ]);
     out.summary(
         "Fig. 4: cab acceleration from rest",

@@ -81,6 +81,57 @@ pub(super) fn run_compare(name: &str, s: &Scenario) -> Result<CompareResult, Rep
     }
 }
 
+/// The lift-off of a run in one cell: each wheel with a share above zero, its share of the
+/// analysed time, first time and smallest total load; "none" when no wheel leaves the ground.
+pub(super) fn lift_off_text(r: &RunResult) -> Result<String, ReportError> {
+    use super::format::{num, num_digits, val};
+    let l = r
+        .lift_off
+        .as_ref()
+        .ok_or_else(|| ReportError::missing("a time run without its lift-off report"))?;
+    let lifted: Vec<String> = l
+        .wheels
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.share > 0.0)
+        .map(|(i, w)| {
+            format!(
+                "wheel {} {} % (first at {} s, min {} kN)",
+                i + 1,
+                num_digits(100.0 * w.share, 3),
+                val(w.first_s.unwrap_or(f64::NAN)),
+                num(w.min_total_load_n / 1e3)
+            )
+        })
+        .collect();
+    Ok(if lifted.is_empty() {
+        "none".into()
+    } else {
+        lifted.join("; ")
+    })
+}
+
+/// The lift-off row of a section's comparison: `sides` are (label, run).
+pub(super) fn lift_off_row(sides: &[(&str, &RunResult)]) -> Result<[String; 5], ReportError> {
+    use super::format::num;
+    let mut ours = Vec::new();
+    for (label, run) in sides {
+        ours.push(format!("{label}: {}", lift_off_text(run)?));
+    }
+    let loads = &sides[0].1.lift_off.as_ref().expect("checked above").wheels;
+    Ok(super::format::row(
+        "lift-off: share of the analysed time with a tyre's total load F_static + F_tyre below zero",
+        "not stated",
+        &ours.join(" — "),
+        "–",
+        &format!(
+            "static loads {} kN (front) and {} kN (middle, rear); where the total load is below zero the linear tyre pulls on the road (the paper's model does too), so the results there are not physical",
+            num(loads[0].static_load_n / 1e3),
+            num(loads[2].static_load_n / 1e3)
+        ),
+    ))
+}
+
 /// A block's start, filled in by validation.
 pub(super) fn position(b: &Block) -> f64 {
     b.position.expect("validate fills in the block positions")

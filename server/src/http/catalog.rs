@@ -64,6 +64,9 @@ pub fn model_document() -> &'static ModelDocument {
             damped_modes: agrivib_model::StateSpace::new(&defaults)
                 .map(|s| agrivib_model::response::damped_modes(&s))
                 .unwrap_or_default(),
+            static_tyre_loads_n: agrivib_model::Vehicle::new(&defaults)
+                .map(|v| v.static_loads.to_vec())
+                .unwrap_or_default(),
         }
     })
 }

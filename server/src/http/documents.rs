@@ -139,6 +139,10 @@ pub struct ModelDocument {
     /// Undamped, ascending, Hz.
     pub natural_frequencies_hz: Vec<f64>,
     pub damped_modes: Vec<Mode>,
+    /// Static tyre loads `F_static_1..6` at the default parameters (`gravity` 9.81 m/s²), N,
+    /// positive in compression, wheels 1 … 6: what each tyre carries at rest on a level road
+    /// (a total load `F_tyre_total_i` below zero is lift-off).
+    pub static_tyre_loads_n: Vec<f64>,
 }
 
 pub fn job_path(id: &str) -> String {
