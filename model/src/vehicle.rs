@@ -522,13 +522,11 @@ mod tests {
         for p in [Parameters::default(), unequal_parameters()] {
             let v = Vehicle::new(&p).unwrap();
             let expected = hand_statics(&p);
-            for i in 0..WHEEL_COUNT {
+            for (i, (load, hand)) in v.static_loads.iter().zip(expected).enumerate() {
                 assert!(
-                    (v.static_loads[i] - expected[i]).abs() < 1e-9 * expected[i],
-                    "wheel {}: {} vs hand statics {}",
-                    i + 1,
-                    v.static_loads[i],
-                    expected[i]
+                    (load - hand).abs() < 1e-9 * hand,
+                    "wheel {}: {load} vs hand statics {hand}",
+                    i + 1
                 );
             }
         }
