@@ -37,6 +37,7 @@
 //! | phases | -100 rad ..= 100 rad ([`MAX_PHASE`]) | |
 //! | `road_grade`, `road_seed`, flags | their codes | |
 //! | `gravity` | 0 ..= 100 m/s² | 0 leaves every static load 0; 100 is ten times the Earth's |
+//! | `tyre_contact_length` | 0 ..= 5 m | agricultural tyres: 0.3–0.5 m |
 
 use std::fmt;
 
@@ -250,6 +251,7 @@ parameters! {
     L_hitch: Real, M, None, 0.8, [0.01, 100.0], Positive, "hitch behind the rear axle (coupling port F_hitch)";
     // Validity options (beyond the paper), appended after the coupling port.
     gravity: Real, "m/s2", None, 9.81, [0.0, 100.0], NonNegative, "gravitational acceleration g of the static tyre loads F_static_1..6 (K Y_s = -g M r)";
+    tyre_contact_length: Real, M, None, 0.0, [0.0, 5.0], NonNegative, "tyre contact-patch length l: each tyre sees the built-in road and blocks averaged over [s - l/2, s + l/2] (0: point contact)";
 }
 
 /// Road grade names in the order of their code (index = `road_grade` value).

@@ -233,6 +233,18 @@ impl Harmonics {
     }
 }
 
+/// The exact factor by which averaging over a contact patch of length ℓ (m) scales a
+/// harmonic of spatial frequency n (1/m): `(1/ℓ) ∫ sin(2π n σ + θ) dσ` over `[s - ℓ/2,
+/// s + ℓ/2]` is `sin(π n ℓ)/(π n ℓ) · sin(2π n s + θ)`. 1 for ℓ = 0 (a point contact).
+pub fn patch_factor(n: f64, contact_length: f64) -> f64 {
+    let x = PI * n * contact_length;
+    if x == 0.0 {
+        1.0
+    } else {
+        x.sin() / x
+    }
+}
+
 /// One track of the random profile, evaluated on the grid and interpolated between nodes.
 #[derive(Clone)]
 pub struct RoadTrack {
@@ -252,8 +264,15 @@ impl fmt::Debug for RoadTrack {
 }
 
 impl RoadTrack {
-    /// The track with the harmonics' amplitudes and these phases (rad, one per harmonic).
-    fn from_harmonics(harmonics: &Harmonics, phase: &[f64], planner: &mut FftPlanner<f64>) -> Self {
+    /// The track with the harmonics' amplitudes, each times its contact-patch factor
+    /// [`patch_factor`]`(n_k, contact_length)` (1 for a point contact), and these phases (rad,
+    /// one per harmonic).
+    fn from_harmonics(
+        harmonics: &Harmonics,
+        phase: &[f64],
+        contact_length: f64,
+        planner: &mut FftPlanner<f64>,
+    ) -> Self {
         let fft = planner.plan_fft_inverse(ROAD_GRID_POINTS);
         let mut spectrum = vec![Complex::new(0.0, 0.0); ROAD_GRID_POINTS];
         // Height and slope are both real, so one inverse DFT carries both: with X_k = A_k e^{iθ_k},
@@ -269,6 +288,12 @@ impl RoadTrack {
             .zip(phase)
             .enumerate()
         {
+            // The point contact keeps the amplitude untouched (bit for bit).
+            let a = if contact_length > 0.0 {
+                a * patch_factor(n, contact_length)
+            } else {
+                a
+            };
             let x = Complex::from_polar(a, theta);
             let h = x / (2.0 * i);
             let s = x * (std::f64::consts::PI * n);
@@ -346,19 +371,41 @@ impl RandomRoad {
     ///
     /// Panics on a grade code that is not one (validate the parameters first).
     pub fn new(grade_code: f64, seed: u64, n_min: f64, n_max: f64) -> RandomRoad {
+        RandomRoad::seen_through(grade_code, seed, n_min, n_max, 0.0)
+    }
+
+    /// [`RandomRoad::new`] as a tyre with contact length ℓ (m, 0 a point contact) sees it:
+    /// averaged over `[s - ℓ/2, s + ℓ/2]`, each harmonic times its exact factor
+    /// [`patch_factor`].
+    pub fn seen_through(
+        grade_code: f64,
+        seed: u64,
+        n_min: f64,
+        n_max: f64,
+        contact_length: f64,
+    ) -> RandomRoad {
         assert!(
             !grade_gq_n0(grade_code).is_nan(),
             "road_grade = {grade_code} is not a grade code 0 ..= 8"
         );
-        RandomRoad::from_harmonics(&Harmonics::new(grade_code, seed, n_min, n_max))
+        let harmonics = Harmonics::new(grade_code, seed, n_min, n_max);
+        RandomRoad::from_harmonics_seen_through(&harmonics, contact_length)
     }
 
     /// The profile of given harmonics.
     pub fn from_harmonics(harmonics: &Harmonics) -> RandomRoad {
+        RandomRoad::from_harmonics_seen_through(harmonics, 0.0)
+    }
+
+    /// The profile of given harmonics averaged over a contact patch of length ℓ, m.
+    pub fn from_harmonics_seen_through(harmonics: &Harmonics, contact_length: f64) -> RandomRoad {
         let mut planner = FftPlanner::new();
+        let track = |phase: &[f64], planner: &mut FftPlanner<f64>| -> RoadTrack {
+            RoadTrack::from_harmonics(harmonics, phase, contact_length, planner)
+        };
         RandomRoad {
-            left: RoadTrack::from_harmonics(harmonics, &harmonics.phase_left, &mut planner),
-            right: RoadTrack::from_harmonics(harmonics, &harmonics.phase_right, &mut planner),
+            left: track(&harmonics.phase_left, &mut planner),
+            right: track(&harmonics.phase_right, &mut planner),
         }
     }
 }
@@ -393,6 +440,36 @@ impl Block {
         }
     }
 
+    /// `∫ height dσ` from -∞ to s, m²: the exact antiderivative of [`Block::height`] (each
+    /// raised-cosine edge integrates to `H (ξ ∓ (e/π) sin(π ξ / e)) / 2`).
+    pub fn integral(&self, s: f64) -> f64 {
+        let (e, l, h, xi) = (self.edge, self.length, self.height, s - self.position);
+        let edge_area = h * e / 2.0;
+        if xi <= 0.0 {
+            0.0
+        } else if xi < e {
+            h / 2.0 * (xi - e / PI * (PI * xi / e).sin())
+        } else if xi < e + l {
+            edge_area + h * (xi - e)
+        } else if xi < e + l + e {
+            let eta = xi - e - l;
+            edge_area + h * l + h / 2.0 * (eta + e / PI * (PI * eta / e).sin())
+        } else {
+            h * (e + l)
+        }
+    }
+
+    /// Height and slope seen by a tyre of contact length ℓ > 0 (m) at s: the exact mean
+    /// `(I(s + ℓ/2) - I(s - ℓ/2)) / ℓ` of the height over the patch ([`Block::integral`] I)
+    /// and its derivative `(h(s + ℓ/2) - h(s - ℓ/2)) / ℓ`.
+    pub fn seen_through(&self, s: f64, contact_length: f64) -> (f64, f64) {
+        let (ahead, behind) = (s + contact_length / 2.0, s - contact_length / 2.0);
+        (
+            (self.integral(ahead) - self.integral(behind)) / contact_length,
+            (self.height(ahead) - self.height(behind)) / contact_length,
+        )
+    }
+
     /// Slope d(height)/ds at road coordinate s, m/m.
     pub fn slope(&self, s: f64) -> f64 {
         let (e, xi) = (self.edge, s - self.position);
@@ -421,6 +498,8 @@ pub struct RoadProfileKey {
     pub seed: u64,
     pub n_min: f64,
     pub n_max: f64,
+    /// the tyres' contact length ℓ, m (0: a point contact), which filters the harmonics
+    pub contact_length: f64,
 }
 
 impl RoadProfileKey {
@@ -431,20 +510,28 @@ impl RoadProfileKey {
             seed: p.road_seed as u64,
             n_min: p.road_n_min,
             n_max: p.road_n_max,
+            contact_length: p.tyre_contact_length,
         })
     }
 
     /// The profile of the key, built afresh (four FFTs of [`ROAD_GRID_POINTS`], 16 MB).
     pub fn build(&self) -> RandomRoad {
-        RandomRoad::new(self.grade_code, self.seed, self.n_min, self.n_max)
+        RandomRoad::seen_through(
+            self.grade_code,
+            self.seed,
+            self.n_min,
+            self.n_max,
+            self.contact_length,
+        )
     }
 
-    fn bits(&self) -> (u64, u64, u64, u64) {
+    fn bits(&self) -> (u64, u64, u64, u64, u64) {
         (
             self.grade_code.to_bits(),
             self.seed,
             self.n_min.to_bits(),
             self.n_max.to_bits(),
+            self.contact_length.to_bits(),
         )
     }
 }
@@ -475,6 +562,9 @@ pub struct Road {
     pub speed: f64,
     /// `D_i`, distance of wheel i's axle behind the front axle, m (index i - 1).
     pub axle_distance: [f64; 6],
+    /// The tyres' contact length ℓ, m: 0 a point contact; else the blocks are averaged over
+    /// the patch (the random profile's grids already are).
+    pub contact_length: f64,
 }
 
 impl Road {
@@ -513,6 +603,7 @@ impl Road {
             blocks,
             speed: p.speed,
             axle_distance: std::array::from_fn(|i| p.axle_distance(i + 1)),
+            contact_length: p.tyre_contact_length,
         })
     }
 
@@ -533,8 +624,14 @@ impl Road {
         for block in &self.blocks {
             for k in 0..6 {
                 let s = travelled - self.axle_distance[k];
-                q[k] += block.height(s);
-                slope[k] += block.slope(s);
+                if self.contact_length > 0.0 {
+                    let (height, block_slope) = block.seen_through(s, self.contact_length);
+                    q[k] += height;
+                    slope[k] += block_slope;
+                } else {
+                    q[k] += block.height(s);
+                    slope[k] += block.slope(s);
+                }
             }
         }
         (q, slope.map(|v| self.speed * v))
@@ -551,6 +648,95 @@ mod tests {
     const N_MAX: f64 = 2.83;
 
     /// The grade-D road with the default band and seed, built once for the tests.
+    /// Simpson's rule of `f` over `[a, b]` with `intervals` (even) intervals.
+    fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, intervals: usize) -> f64 {
+        let h = (b - a) / intervals as f64;
+        let inner: f64 = (1..intervals)
+            .map(|j| f(a + j as f64 * h) * if j % 2 == 1 { 4.0 } else { 2.0 })
+            .sum();
+        (f(a) + inner + f(b)) * h / 3.0
+    }
+
+    #[test]
+    fn the_random_road_seen_through_a_patch_is_the_average_of_the_point_profile() {
+        // Against a direct numerical average (Simpson, 2 mm steps) of the unfiltered profile
+        // over [s - l/2, s + l/2], at grid nodes, where the filtered profile is the harmonic sum
+        // to rounding: what remains is the interpolation of the unfiltered profile between its
+        // nodes, bounded by 0.1 % of the RMS height (module doc).
+        let (h, point) = grade_d();
+        let rms = h.variance().sqrt();
+        for contact_length in [0.3, 0.5] {
+            let patch = RandomRoad::from_harmonics_seen_through(h, contact_length);
+            let (mut worst, mut worst_slope, mut moved) = (0.0f64, 0.0f64, 0.0f64);
+            for j in (0..4000).map(|j| j * 131 + 7) {
+                let s = j as f64 * ROAD_GRID_STEP;
+                let (a, b) = (s - contact_length / 2.0, s + contact_length / 2.0);
+                let intervals = (contact_length / 0.002).round() as usize;
+                let mean = simpson(|x| point.left.height(x), a, b, intervals) / contact_length;
+                let (height, slope) = patch.left.height_and_slope(s);
+                worst = worst.max((height - mean).abs());
+                // the slope of the mean is the difference of the heights at the patch's ends
+                let ends = (point.left.height(b) - point.left.height(a)) / contact_length;
+                worst_slope = worst_slope.max((slope - ends).abs());
+                moved = moved.max((height - point.left.height(s)).abs());
+            }
+            assert!(
+                worst < 1e-3 * rms,
+                "l = {contact_length}: {worst} m, rms {rms}"
+            );
+            // the slope's scale is the profile's slope RMS, about 2π n_max times the height's
+            assert!(
+                worst_slope < 1e-3 * rms * TAU * N_MAX,
+                "l = {contact_length}: {worst_slope}"
+            );
+            // and the patch does filter: the mean differs from the point's height
+            assert!(moved > 100.0 * worst, "l = {contact_length}: {moved}");
+        }
+        // l = 0 is the point contact, bit for bit
+        let same = RandomRoad::from_harmonics_seen_through(h, 0.0);
+        assert_eq!(same.left.grid_heights(), point.left.grid_heights());
+        assert_eq!(patch_factor(1.0, 0.0), 1.0);
+        assert!(
+            (patch_factor(2.0, 0.5) - 0.0).abs() < 1e-15,
+            "a whole wavelength averages out"
+        );
+    }
+
+    #[test]
+    fn a_block_seen_through_a_patch_is_the_average_of_its_shape() {
+        let block = Block {
+            height: 0.09,
+            position: 12.5,
+            length: 0.3,
+            edge: 0.05,
+        };
+        for contact_length in [0.02, 0.3, 0.5, 1.2] {
+            for k in 0..400 {
+                let s = 11.8 + k as f64 * 0.0037;
+                let (a, b) = (s - contact_length / 2.0, s + contact_length / 2.0);
+                let mean = simpson(|x| block.height(x), a, b, 40_000) / contact_length;
+                let (height, slope) = block.seen_through(s, contact_length);
+                assert!(
+                    (height - mean).abs() < 1e-9 * block.height,
+                    "l = {contact_length}, s = {s}: {height} vs {mean}"
+                );
+                // the slope is the derivative of the mean height
+                let d = 1e-6;
+                let numeric = (block.seen_through(s + d, contact_length).0
+                    - block.seen_through(s - d, contact_length).0)
+                    / (2.0 * d);
+                assert!(
+                    (slope - numeric).abs() < 1e-5 * block.height / block.edge,
+                    "l = {contact_length}, s = {s}: {slope} vs {numeric}"
+                );
+            }
+        }
+        // far behind and far past the block
+        assert_eq!(block.seen_through(0.0, 0.5), (0.0, 0.0));
+        let past = block.seen_through(20.0, 0.5);
+        assert!(past.0.abs() < 1e-15 && past.1 == 0.0);
+    }
+
     fn grade_d() -> &'static (Harmonics, RandomRoad) {
         static ROAD: OnceLock<(Harmonics, RandomRoad)> = OnceLock::new();
         ROAD.get_or_init(|| {

@@ -74,6 +74,7 @@ mod tests {
             seed: 1000 + seed,
             n_min: 0.011,
             n_max: 2.83,
+            contact_length: 0.0,
         }
     }
 

@@ -34,7 +34,7 @@ use agrivib_model::analysis::{
 };
 use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
-use agrivib_model::road::{grade_gq_n0, road_psd};
+use agrivib_model::road::{grade_gq_n0, patch_factor, road_psd};
 use agrivib_model::state_space::ENGINE_FORCE;
 use agrivib_model::{output_index, output_table, Model, Parameters, StateSpace};
 use num_complex::Complex64;
@@ -364,11 +364,18 @@ fn spectral_channels(
     // ms); only the channels' rows are kept.
     let mut densities = vec![Vec::with_capacity(frequency_hz.len()); channels.len()];
     for (n, chunk) in frequency_hz.chunks(SPECTRAL_CHUNK_BINS).enumerate() {
-        let density = road_response_psd(
-            space,
-            |n| road_psd(gq, n, p.road_n_min, p.road_n_max),
-            chunk,
-        );
+        // The road as the tyres see it: a contact patch scales each harmonic by its factor,
+        // so the PSD by its square (a point contact leaves it as it is, bit for bit).
+        let ell = p.tyre_contact_length;
+        let seen = |n: f64| {
+            let sq = road_psd(gq, n, p.road_n_min, p.road_n_max);
+            if ell > 0.0 {
+                sq * patch_factor(n, ell).powi(2)
+            } else {
+                sq
+            }
+        };
+        let density = road_response_psd(space, seen, chunk);
         for (d, &c) in densities.iter_mut().zip(channels) {
             d.extend(density.row(c).iter());
         }

@@ -816,3 +816,38 @@ fn lift_off_is_reported_per_wheel_from_the_total_tyre_loads() {
     let spectral = single(run_quietly(&parse(&doc(json!({"method": "spectral"})))));
     assert!(spectral.lift_off.is_none());
 }
+
+#[test]
+fn a_contact_patch_filters_the_road_in_both_methods() {
+    // `tyre_contact_length` through `parameters`: the time run and the spectral method see the
+    // same filtered road. On one realisation the RMS scatters about the exact one, but the
+    // patch's effect, the ratio of the RMS with and without it on the same road, does not
+    // scatter much: it agrees between the methods within 5 %, and is larger than that.
+    let rms = |extra: Value| {
+        let mut d = doc(json!({"grade": "D", "duration_s": 60, "settle_s": 10,
+            "sample_rate_hz": 128, "outputs": ["a_cab", "a_rear_frame"]}));
+        merge_patch(&mut d, &extra);
+        let r = single(run_quietly(&parse(&d)));
+        [r.channels["a_cab"].rms, r.channels["a_rear_frame"].rms]
+    };
+    let patch = json!({"parameters": {"tyre_contact_length": 0.5}});
+    let time = rms(patch.clone());
+    let time_point = rms(json!({}));
+    let mut spectral_patch = patch;
+    spectral_patch["method"] = json!("spectral");
+    let spectral = rms(spectral_patch);
+    let spectral_point = rms(json!({"method": "spectral"}));
+    for (k, channel) in ["a_cab", "a_rear_frame"].iter().enumerate() {
+        let (t, s) = (time[k] / time_point[k], spectral[k] / spectral_point[k]);
+        assert!(
+            (t / s - 1.0).abs() < 0.05,
+            "{channel}: time ratio {t}, spectral {s}"
+        );
+        assert!(t < 1.0 && s < 1.0, "{channel}: the patch lowers the RMS");
+    }
+    // the rear frame, stiff on its tyres, feels the patch more than 5 %
+    assert!(
+        spectral[1] / spectral_point[1] < 0.95,
+        "{spectral:?} vs {spectral_point:?}"
+    );
+}

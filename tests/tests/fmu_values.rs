@@ -189,3 +189,44 @@ fn outputs_feed_the_inputs_through_at_once() {
     assert_ne!(before[0], after[0], "a_cab does not feel the inputs");
     assert_eq!(i.get_reals(&vrs).unwrap(), u);
 }
+
+#[test]
+fn the_contact_patch_and_the_total_tyre_loads_are_the_models() {
+    // A block taken through a 0.4 m contact patch: the FMU's outputs (the total tyre loads
+    // among them) are the shared stepper's, bit for bit; at rest each total load is the
+    // static load.
+    let parameters = [
+        ("block_1_height", 0.09),
+        ("block_1_position", 1.0),
+        ("tyre_contact_length", 0.4),
+    ];
+    let i = running(&parameters);
+    let at_rest = outputs_of(&i);
+    for k in 1..=6 {
+        let total = md()
+            .vrs_of("output")
+            .iter()
+            .position(|&vr| vr == md().vr(&format!("F_tyre_total_{k}")))
+            .unwrap();
+        assert_eq!(at_rest[total], i.get(&format!("F_static_{k}")), "wheel {k}");
+    }
+    let mut p = Parameters::default();
+    for (name, value) in parameters {
+        p.set(name, value).unwrap();
+    }
+    let mut sim = Simulator::new(model(&p));
+    for k in 0..50 {
+        i.step_ok(k as f64 * 0.02, 0.02);
+        sim.step(0.02, &Input::zeros(), &Input::zeros()).unwrap();
+    }
+    assert_eq!(outputs_of(&i), sim.outputs(&Input::zeros()));
+    // and the patch is on: the point contact differs
+    let mut point = Simulator::new(model(&Parameters {
+        tyre_contact_length: 0.0,
+        ..p
+    }));
+    for _ in 0..50 {
+        point.step(0.02, &Input::zeros(), &Input::zeros()).unwrap();
+    }
+    assert_ne!(point.outputs(&Input::zeros()), sim.outputs(&Input::zeros()));
+}
