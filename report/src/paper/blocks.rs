@@ -15,6 +15,9 @@ const FLUCTUATION_LEAD_S: f64 = 0.1;
 /// Block edge of the sensitivity row of Table 1, m: about a tyre's contact length, which
 /// envelopes a block's edge that the single-point contact follows exactly.
 const WIDE_BLOCK_EDGE_M: f64 = 0.3;
+/// Tyre contact lengths of the envelopment columns of Table 1, m: the range of agricultural
+/// tyres (`tyre_contact_length`; nothing tuned).
+const CONTACT_LENGTHS_M: [f64; 2] = [0.3, 0.5];
 /// Reference accelerations for reading the paper's dB values, m/s²: 1 (no reference),
 /// ISO 1683's 1e-6 and the older 1e-5.
 const DB_REFERENCES: [(f64, &str); 3] = [
@@ -31,6 +34,8 @@ struct BlockRuns {
     full: RunResult,
     road: RunResult,
     wide: RunResult,
+    /// The preset as it is, with each of [`CONTACT_LENGTHS_M`] for the tyres.
+    patched: Vec<RunResult>,
 }
 
 impl BlockRuns {
@@ -48,6 +53,15 @@ impl BlockRuns {
             s.block_edge = Some(WIDE_BLOCK_EDGE_M);
         })?;
         let wide = run_one(PRESET_BLOCKS, &wide)?;
+        let patched = CONTACT_LENGTHS_M
+            .iter()
+            .map(|&ell| {
+                let s = preset(PRESET_BLOCKS, |s| {
+                    s.parameters.insert("tyre_contact_length".into(), ell);
+                })?;
+                run_one(PRESET_BLOCKS, &s)
+            })
+            .collect::<Result<_, _>>()?;
         let p = s.model_parameters();
         Ok(BlockRuns {
             s,
@@ -55,6 +69,7 @@ impl BlockRuns {
             full,
             road,
             wide,
+            patched,
         })
     }
 }
@@ -126,6 +141,7 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         full,
         road,
         wide,
+        patched,
     } = r;
     out.heading("Table 1: RMS acceleration under the two-block test");
     out.text(&format!(
@@ -154,6 +170,8 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
             num(rms_of(full, channel)?),
             num(rms_of(road, channel)?),
             num(rms_of(wide, channel)?),
+            num(rms_of(&patched[0], channel)?),
+            num(rms_of(&patched[1], channel)?),
             verdict(rms_of(full, channel)?, simulated),
         ]);
     }
@@ -165,6 +183,8 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
             "ours",
             "ours, engine and motors off",
             &format!("ours, off, {} m edges", val(WIDE_BLOCK_EDGE_M)),
+            &format!("ours, tyre contact {} m", val(CONTACT_LENGTHS_M[0])),
+            &format!("ours, tyre contact {} m", val(CONTACT_LENGTHS_M[1])),
             "agree? (ours / paper simulation)",
         ],
         &rows,
@@ -206,11 +226,27 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         num_digits(rms_of(road, "a_rear_frame")? / rms_of(road, "a_cab")?, 3),
         num_digits(stated::TABLE_1[2].3 / stated::TABLE_1[0].3, 3),
     ));
+    out.text(&format!(
+        "The two columns before the last are the preset as it is with tyres that envelop the \
+         road over a contact patch of {} m and {} m (`tyre_contact_length`: the road and the \
+         blocks averaged over the patch, exactly; the range of agricultural tyres, not fitted \
+         to the paper) in place of the point contact.",
+        val(CONTACT_LENGTHS_M[0]),
+        val(CONTACT_LENGTHS_M[1])
+    ));
     out.text("Where the linear model stops being true in these runs (the paper does not say):");
     out.comparison(&[lift_off_row(&[
         ("as it is", full),
         ("engine and motors off", road),
         (&format!("off, {} m edges", val(WIDE_BLOCK_EDGE_M)), wide),
+        (
+            &format!("tyre contact {} m", val(CONTACT_LENGTHS_M[0])),
+            &patched[0],
+        ),
+        (
+            &format!("tyre contact {} m", val(CONTACT_LENGTHS_M[1])),
+            &patched[1],
+        ),
     ])?]);
     out.summary(
         "Table 1: RMS at four points, two blocks",
