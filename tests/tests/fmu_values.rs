@@ -193,8 +193,8 @@ fn outputs_feed_the_inputs_through_at_once() {
 #[test]
 fn the_contact_patch_and_the_total_tyre_loads_are_the_models() {
     // A block taken through a 0.4 m contact patch: the FMU's outputs (the total tyre loads
-    // among them) are the shared stepper's, bit for bit; at rest each total load is the
-    // static load.
+    // among them) are the shared stepper's, to rounding (the shipped binary is compiled
+    // apart, with its own instruction selection); at rest each total load is the static load.
     let parameters = [
         ("block_1_height", 0.09),
         ("block_1_position", 1.0),
@@ -219,7 +219,12 @@ fn the_contact_patch_and_the_total_tyre_loads_are_the_models() {
         i.step_ok(k as f64 * 0.02, 0.02);
         sim.step(0.02, &Input::zeros(), &Input::zeros()).unwrap();
     }
-    assert_eq!(outputs_of(&i), sim.outputs(&Input::zeros()));
+    let (fmu, stepper) = (outputs_of(&i), sim.outputs(&Input::zeros()));
+    assert!(
+        relative(&fmu, &stepper) < 1e-12,
+        "{}",
+        relative(&fmu, &stepper)
+    );
     // and the patch is on: the point contact differs
     let mut point = Simulator::new(model(&Parameters {
         tyre_contact_length: 0.0,
