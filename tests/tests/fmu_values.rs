@@ -144,6 +144,19 @@ fn typed_parameters_and_calculated_parameters() {
         let got = i.get(&format!("f_n_{}", k + 1));
         assert!((got - f).abs() < 6e-3, "f_n_{}: {got} vs {f}", k + 1);
     }
+    // the static tyre loads (MODEL.md: 37.98 kN front, 18.04 kN middle and rear), which
+    // follow gravity
+    for (k, kn) in [37.98, 37.98, 18.04, 18.04, 18.04, 18.04]
+        .iter()
+        .enumerate()
+    {
+        let got = i.get(&format!("F_static_{}", k + 1)) / 1e3;
+        assert!((got - kn).abs() < 0.005, "F_static_{}: {got} kN", k + 1);
+    }
+    let front = i.get("F_static_1");
+    assert_eq!(i.set_parameter("gravity", 9.81 / 2.0), OK);
+    assert!((i.get("F_static_1") - front / 2.0).abs() < 1e-9 * front);
+    assert_eq!(i.set_parameter("gravity", 9.81), OK);
     assert_eq!(i.set_parameter("road_grade", 4.0), OK);
     assert_eq!(i.set_parameter("engine_excitation", 1.0), OK);
     assert_eq!(i.set_parameter("engine_speed", 2000.0), OK);
@@ -175,4 +188,50 @@ fn outputs_feed_the_inputs_through_at_once() {
     assert_eq!(sim.outputs(&Input::from_column_slice(&u)), after);
     assert_ne!(before[0], after[0], "a_cab does not feel the inputs");
     assert_eq!(i.get_reals(&vrs).unwrap(), u);
+}
+
+#[test]
+fn the_contact_patch_and_the_total_tyre_loads_are_the_models() {
+    // A block taken through a 0.4 m contact patch: the FMU's outputs (the total tyre loads
+    // among them) are the shared stepper's, to rounding (the shipped binary is compiled
+    // apart, with its own instruction selection); at rest each total load is the static load.
+    let parameters = [
+        ("block_1_height", 0.09),
+        ("block_1_position", 1.0),
+        ("tyre_contact_length", 0.4),
+    ];
+    let i = running(&parameters);
+    let at_rest = outputs_of(&i);
+    for k in 1..=6 {
+        let total = md()
+            .vrs_of("output")
+            .iter()
+            .position(|&vr| vr == md().vr(&format!("F_tyre_total_{k}")))
+            .unwrap();
+        assert_eq!(at_rest[total], i.get(&format!("F_static_{k}")), "wheel {k}");
+    }
+    let mut p = Parameters::default();
+    for (name, value) in parameters {
+        p.set(name, value).unwrap();
+    }
+    let mut sim = Simulator::new(model(&p));
+    for k in 0..50 {
+        i.step_ok(k as f64 * 0.02, 0.02);
+        sim.step(0.02, &Input::zeros(), &Input::zeros()).unwrap();
+    }
+    let (fmu, stepper) = (outputs_of(&i), sim.outputs(&Input::zeros()));
+    assert!(
+        relative(&fmu, &stepper) < 1e-12,
+        "{}",
+        relative(&fmu, &stepper)
+    );
+    // and the patch is on: the point contact differs
+    let mut point = Simulator::new(model(&Parameters {
+        tyre_contact_length: 0.0,
+        ..p
+    }));
+    for _ in 0..50 {
+        point.step(0.02, &Input::zeros(), &Input::zeros()).unwrap();
+    }
+    assert_ne!(point.outputs(&Input::zeros()), sim.outputs(&Input::zeros()));
 }
