@@ -6,6 +6,7 @@
 //! - [`http`]: routes, problem documents, authentication, OpenAPI.
 //! - [`queue`]: the bounded queue and its worker threads.
 //! - [`store`]: the SQLite job store.
+//! - [`web`]: the browser page at `/`.
 
 /// `eprintln!` that never panics: stderr may be a file on the very disk that is full, and a
 /// log line must not take a request or a worker down with it.
@@ -22,3 +23,4 @@ pub mod http;
 pub mod queue;
 pub mod serve;
 pub mod store;
+pub mod web;

@@ -1,4 +1,5 @@
-//! Bearer-token authentication: with a token set, every path but the health check needs
+//! Bearer-token authentication: with a token set, every path but the health check and the
+//! browser page's own files (which hold no data) needs
 //! `Authorization: Bearer <token>`, compared in constant time.
 
 use super::limits::HEALTH_PATH;
@@ -10,13 +11,13 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use std::sync::Arc;
 
-/// With a token set, every path but [`HEALTH_PATH`] needs `Authorization: Bearer <token>`,
+/// With a token set, every path but [`HEALTH_PATH`] and the page's ([`crate::web::PAGE_PATHS`]) needs `Authorization: Bearer <token>`,
 /// compared in constant time.
 pub async fn auth_layer(State(app): State<Arc<App>>, request: Request, next: Next) -> Response {
     let Some(token) = &app.token else {
         return next.run(request).await;
     };
-    if request.uri().path() == HEALTH_PATH {
+    if request.uri().path() == HEALTH_PATH || crate::web::is_page_path(request.uri().path()) {
         return next.run(request).await;
     }
     let presented = request

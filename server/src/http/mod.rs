@@ -79,6 +79,7 @@ pub fn router(app: Arc<App>) -> Router {
             get(jobs::job_time_series_csv),
         )
         .route("/v1/batches", post(jobs::submit_batch))
+        .merge(crate::web::routes())
         .fallback(unknown_route)
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
         .layer(middleware::from_fn_with_state(

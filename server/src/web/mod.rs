@@ -1,0 +1,65 @@
+//! The browser page of `agrivib serve`: one HTML page, one script and one style sheet, embedded
+//! in the binary (`include_str!`), so that the page works offline and needs no build step.
+//!
+//! The page itself is public (it holds no data); everything it shows comes from the `/v1` API,
+//! which it calls with the bearer token the user typed (kept in `sessionStorage`, never in a
+//! URL). A Content-Security-Policy of `'self'` only keeps the page from loading anything from
+//! elsewhere, even if a later change tried to.
+
+use crate::http::App;
+use axum::http::{header, HeaderValue};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use std::sync::Arc;
+
+const INDEX_HTML: &str = include_str!("assets/index.html");
+const APP_JS: &str = include_str!("assets/app.js");
+const APP_CSS: &str = include_str!("assets/app.css");
+
+/// Paths of the page and its assets; the only paths besides the health check that need no
+/// token.
+pub const PAGE_PATHS: [&str; 3] = ["/", "/assets/app.js", "/assets/app.css"];
+
+/// The page may load its own script, style and API answers, plot images made from those
+/// answers (`blob:`) and the empty favicon (`data:`); nothing else.
+const CONTENT_SECURITY_POLICY: &str = "default-src 'none'; script-src 'self'; \
+     style-src 'self'; img-src 'self' blob: data:; connect-src 'self'; \
+     base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
+
+/// Whether a path is the page or one of its assets (served without the token).
+pub fn is_page_path(path: &str) -> bool {
+    PAGE_PATHS.contains(&path)
+}
+
+/// The routes of the page and its assets.
+pub fn routes() -> Router<Arc<App>> {
+    Router::new()
+        .route(PAGE_PATHS[0], get(|| async { asset(INDEX_HTML, "text/html") }))
+        .route(
+            PAGE_PATHS[1],
+            get(|| async { asset(APP_JS, "text/javascript") }),
+        )
+        .route(PAGE_PATHS[2], get(|| async { asset(APP_CSS, "text/css") }))
+}
+
+fn asset(text: &'static str, media_type: &'static str) -> Response {
+    let mut response = text.into_response();
+    let headers = response.headers_mut();
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_str(&format!("{media_type}; charset=utf-8"))
+            .expect("a valid media type"),
+    );
+    // The assets change with the binary: revalidate rather than serve a stale script.
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(CONTENT_SECURITY_POLICY),
+    );
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    response
+}
