@@ -4,8 +4,10 @@
 //!   and package `target/fmu/AgriVehicle11Dof.fmu`; `--merge OTHER.fmu ...` then adds the
 //!   `binaries/` of FMUs built on other platforms (`merge BASE.fmu OTHER.fmu ...` alone).
 //! - `cross-check`: the FMI cross-check package under `target/cross-check/`.
-//! - `test`: build everything, make `.venv` (numpy, scipy, fmpy, pytest) if missing, run the
-//!   Rust tests and the Python cross-checks; fail if any suite fails or runs no test.
+//! - `test`: install the Debian tools the suites use (curl, jq, binutils, chromium and
+//!   chromium-driver) when missing, build everything, make `.venv` (numpy, scipy, fmpy,
+//!   pytest) if missing, run the Rust tests and the Python cross-checks; fail if any suite
+//!   fails or runs no test.
 //! - `bench`: the benchmarks (model stepping, road synthesis, the FMU's C ABI, fmpy, server).
 //! - `paper`: regenerate `docs/paper/report.md` and its figures.
 
@@ -413,8 +415,15 @@ fn venv_python() -> PathBuf {
 
 /// Commands the suites run, and the Debian package of each: the README sessions use curl and
 /// jq (`tests/tests/readme.rs`); the packaging test reads the binary's symbol versions with
-/// `objdump -T` (binutils).
-const DEBIAN_TOOLS: [(&str, &str); 3] = [("curl", "curl"), ("jq", "jq"), ("objdump", "binutils")];
+/// `objdump -T` (binutils); the browser test drives headless Chromium through chromedriver
+/// (`tests/tests/web_browser.rs`).
+const DEBIAN_TOOLS: [(&str, &str); 5] = [
+    ("curl", "curl"),
+    ("jq", "jq"),
+    ("objdump", "binutils"),
+    ("chromium", "chromium"),
+    ("chromedriver", "chromium-driver"),
+];
 
 /// Installs the Debian packages of the tools that are missing (as root, or through sudo), so
 /// that no suite is skipped for want of one.
