@@ -1,6 +1,6 @@
 //! Bearer-token authentication: with a token set, every path but the health check and the
-//! browser page's own files (which hold no data) needs
-//! `Authorization: Bearer <token>`, compared in constant time.
+//! browser page's own files (which hold no data) needs `Authorization: Bearer <token>`,
+//! compared in constant time.
 
 use super::limits::HEALTH_PATH;
 use super::problem::Problem;
@@ -11,8 +11,9 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use std::sync::Arc;
 
-/// With a token set, every path but [`HEALTH_PATH`] and the page's ([`crate::web::PAGE_PATHS`]) needs `Authorization: Bearer <token>`,
-/// compared in constant time.
+/// With a token set, every path but [`HEALTH_PATH`] and the page's files
+/// ([`crate::web::is_page_path`]) needs `Authorization: Bearer <token>`, compared in constant
+/// time.
 pub async fn auth_layer(State(app): State<Arc<App>>, request: Request, next: Next) -> Response {
     let Some(token) = &app.token else {
         return next.run(request).await;

@@ -276,7 +276,13 @@ impl Session {
                 return serde_json::from_value(value.clone())
                     .unwrap_or_else(|e| panic!("{what}: {e}: {value}"));
             }
-            assert!(Instant::now() < deadline, "{what}: not within {timeout:?}");
+            if Instant::now() >= deadline {
+                // the console says why, more often than not
+                panic!(
+                    "{what}: not within {timeout:?}; the console: {:#?}",
+                    self.log("browser")
+                );
+            }
             std::thread::sleep(POLL);
         }
     }
