@@ -336,14 +336,16 @@ export async function showModel() {
   const m = state.model;
   const body = $('#model-body');
   body.replaceChildren(
-    h('h2', {}, 'Modes at the default parameters'),
+    h('h2', {}, 'Natural frequencies at the default parameters'),
+    h('p', { class: 'hint' }, 'Undamped, ascending.'),
+    h('div', { class: 'scroll' }, h('table', { id: 'frequencies-table' },
+      h('thead', {}, h('tr', {}, h('th', { scope: 'col' }, 'mode'), h('th', { scope: 'col', class: 'n' }, 'natural frequency, Hz'))),
+      h('tbody', {}, m.natural_frequencies_hz.map((f, i) => h('tr', {}, h('th', { scope: 'row' }, i + 1), h('td', { class: 'n' }, num(f))))))),
+    h('h2', {}, 'Damped modes at the default parameters'),
     h('div', { class: 'scroll' }, h('table', { id: 'modes-table' },
-      h('thead', {}, h('tr', {}, ['mode', 'undamped natural frequency, Hz', 'damped mode: natural frequency, Hz', 'damped frequency, Hz', 'damping ratio'].map((t) => h('th', { scope: 'col' }, t)))),
-      h('tbody', {}, m.natural_frequencies_hz.map((f, i) => {
-        const d = m.damped_modes[i] || {};
-        return h('tr', {}, h('th', { scope: 'row' }, i + 1), h('td', { class: 'n' }, num(f)),
-          h('td', { class: 'n' }, num(d.natural_frequency_hz)), h('td', { class: 'n' }, num(d.damped_frequency_hz)), h('td', { class: 'n' }, num(d.damping_ratio)));
-      })))),
+      h('thead', {}, h('tr', {}, ['natural frequency, Hz', 'damped frequency, Hz', 'damping ratio'].map((t) => h('th', { scope: 'col', class: 'n' }, t)))),
+      h('tbody', {}, m.damped_modes.map((d) => h('tr', {},
+        h('td', { class: 'n' }, num(d.natural_frequency_hz)), h('td', { class: 'n' }, num(d.damped_frequency_hz)), h('td', { class: 'n' }, num(d.damping_ratio))))))),
     h('h2', {}, 'Outputs'),
     h('div', { class: 'scroll' }, h('table', {},
       h('thead', {}, h('tr', {}, ['name', 'unit', 'kind', 'description'].map((t) => h('th', { scope: 'col' }, t)))),
