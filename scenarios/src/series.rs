@@ -184,5 +184,7 @@ fn run_extract(run: &RunResult, channel: &str) -> Option<RunResult> {
         timings: run.timings.clone(),
         channels: [(channel.to_string(), kept)].into(),
         time_series,
+        // The plot shades where a wheel is off the ground.
+        lift_off: run.lift_off.clone(),
     })
 }

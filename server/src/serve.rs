@@ -49,7 +49,7 @@ pub struct ServeOptions {
     /// Where the job store lives
     #[arg(long, value_name = "DIR", default_value = DEFAULT_DATA_DIR)]
     pub data_dir: PathBuf,
-    /// Bearer token that every endpoint but /healthz requires
+    /// Bearer token that every API endpoint (not /healthz, not the page at /) requires
     #[arg(long, env = TOKEN_ENV, hide_env_values = true, value_parser = non_empty)]
     pub token: Option<String>,
     /// Worker threads running scenarios [default: the number of cores]
