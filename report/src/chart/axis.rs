@@ -108,12 +108,22 @@ impl Mapping {
             Scale::Linear => {
                 let (step, exponent) = nice_step(self.high - self.low);
                 let decimals = (-exponent).max(0) as usize;
+                // Seven digits and more would run into the axis title: 2.5e8, not 250000000,
+                // every tick with the largest one's exponent and the step's digits.
+                let largest = self.low.abs().max(self.high.abs());
+                let scientific = largest >= 1e6;
+                let common = decimal_exponent(largest);
+                let digits = (common - exponent).max(0) as usize;
                 let first = (self.low / step - 1e-9).ceil() as i64;
                 let last = (self.high / step + 1e-9).floor() as i64;
                 (first..=last)
                     .map(|k| {
                         let v = k as f64 * step;
-                        let label = format!("{v:.decimals$}");
+                        let label = if scientific && v != 0.0 {
+                            format!("{:.digits$}e{common}", v / power_of_ten(common))
+                        } else {
+                            format!("{v:.decimals$}")
+                        };
                         let label = if label
                             .trim_start_matches('-')
                             .trim_matches(['0', '.'])

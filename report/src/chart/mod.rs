@@ -321,6 +321,23 @@ mod tests {
     }
 
     #[test]
+    fn large_linear_ticks_are_scientific_with_one_exponent() {
+        let svg = Chart::new("t", Axis::linear("x"), Axis::linear("y [N2/Hz]"))
+            .series(Series::new("a", vec![(0.0, 0.0), (1.0, 2.6e8)]))
+            .svg();
+        assert!(
+            svg.contains(">0.5e8</text>") && svg.contains(">2.5e8</text>"),
+            "{svg}"
+        );
+        assert!(!svg.contains(">250000000<"));
+        // Below a million, as before.
+        let svg = Chart::new("t", Axis::linear("x"), Axis::linear("y"))
+            .series(Series::new("a", vec![(0.0, 0.0), (1.0, 80000.0)]))
+            .svg();
+        assert!(svg.contains(">80000</text>"), "{svg}");
+    }
+
+    #[test]
     fn log_axis_breaks_at_non_positive_values_and_labels_decades() {
         let svg = chart().svg();
         // series b has (0, 0): a log axis drops it, leaving one point, so no line for b

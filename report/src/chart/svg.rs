@@ -44,21 +44,29 @@ impl Chart {
             area.left, area.top, area.width, area.height
         );
         text(svg, area.left, y0 + 22.0, "start", 14.0, &self.title);
-        for shade in &self.shades {
-            let (a, b) = (x.pixel(shade.from), x.pixel(shade.to));
-            let (a, b) = (a.max(area.left), b.min(area.left + area.width));
-            if b > a {
-                let _ = write!(
-                    svg,
-                    r##"<rect x="{a:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}"/>"##,
-                    area.top,
-                    b - a,
-                    area.height,
-                    shade.fill
-                );
-                if !shade.label.is_empty() {
-                    text(svg, a + 4.0, area.top + 14.0, "start", 11.0, &shade.label);
-                }
+        // The bands first, their labels over all of them (a later band would hide a label).
+        let bands: Vec<(f64, f64, &Shade)> = self
+            .shades
+            .iter()
+            .map(|shade| {
+                let (a, b) = (x.pixel(shade.from), x.pixel(shade.to));
+                (a.max(area.left), b.min(area.left + area.width), shade)
+            })
+            .filter(|(a, b, _)| b > a)
+            .collect();
+        for (a, b, shade) in &bands {
+            let _ = write!(
+                svg,
+                r##"<rect x="{a:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}"/>"##,
+                area.top,
+                b - a,
+                area.height,
+                shade.fill
+            );
+        }
+        for (a, _, shade) in &bands {
+            if !shade.label.is_empty() {
+                text(svg, a + 4.0, area.top + 14.0, "start", 11.0, &shade.label);
             }
         }
         self.axes(svg, &area, &x, &y);
