@@ -56,6 +56,8 @@ DEFAULTS = {
     "Ke": 500e3, "Ce": 1.2e3,
     "L1": 2.0, "L2": 1.5, "L3": 1.5, "L4": 2.0, "L5": 2.0, "L6": 1.2,
     "L8": 0.4, "L9": 1.0, "Lf": 0.7, "Lr": 0.8, "L_hitch": 0.8,
+    # "Validity": they change no dynamics of the linear point-contact model at these values.
+    "gravity": 9.81, "tyre_contact_length": 0.0,
     "speed": 30.0 / 3.6,
     "road_grade": 0, "road_seed": 1, "road_n_min": 0.011, "road_n_max": 2.83,
     "block_1_height": 0.0, "block_2_height": 0.0,
@@ -88,6 +90,8 @@ def output_names() -> list[str]:
     names += [f"{d}_dot" for d in DOF_NAMES]
     names += [f"{d}_ddot" for d in DOF_NAMES]
     names += ["z_cab", "v_cab", "z_hitch", "v_hitch", "a_hitch"]
+    # "Validity": the static plus the dynamic tyre load.
+    names += [f"F_tyre_total_{i}" for i in range(1, 7)]
     return names
 
 

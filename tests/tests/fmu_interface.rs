@@ -61,7 +61,8 @@ fn the_archive_has_the_fmi_layout_and_the_committed_model_description() {
     }
     assert_eq!(md().vrs_of("input").len(), INPUT_COUNT);
     assert_eq!(md().vrs_of("output").len(), OUTPUT_COUNT);
-    assert_eq!(md().names_of("calculatedParameter").len(), 13);
+    // The two tone frequencies, the 11 natural frequencies and the 6 static tyre loads.
+    assert_eq!(md().names_of("calculatedParameter").len(), 2 + 11 + 6);
 }
 
 #[test]

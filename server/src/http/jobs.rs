@@ -437,18 +437,21 @@ async fn result_read_turn(app: &Arc<App>) -> Result<OwnedSemaphorePermit, Proble
     }
 }
 
+/// The job, when it is successful; else why it has no result.
+fn successful_job(app: &App, id: &str) -> Result<JobRecord, Problem> {
+    let job = app.store.job(id)?.ok_or_else(|| Problem::no_such_job(id))?;
+    if job.status != Status::Successful {
+        return Err(no_result(&job));
+    }
+    Ok(job)
+}
+
 /// The stored result of a successful job, or why there is none. The caller holds a
 /// [`result_read_turn`].
 async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     let (app, id) = (Arc::clone(app), id.to_string());
     blocking(move || {
-        let job = app
-            .store
-            .job(&id)?
-            .ok_or_else(|| Problem::no_such_job(&id))?;
-        if job.status != Status::Successful {
-            return Err(no_result(&job));
-        }
+        let job = successful_job(&app, &id)?;
         app.store.result(&id)?.ok_or_else(|| no_result(&job))
     })
     .await
@@ -485,13 +488,7 @@ async fn render_result<T: Send + 'static>(
 async fn load_part(app: &Arc<App>, id: &str, name: String) -> Result<Option<String>, Problem> {
     let (app, id) = (Arc::clone(app), id.to_string());
     blocking(move || {
-        let job = app
-            .store
-            .job(&id)?
-            .ok_or_else(|| Problem::no_such_job(&id))?;
-        if job.status != Status::Successful {
-            return Err(no_result(&job));
-        }
+        successful_job(&app, &id)?;
         Ok(app.store.result_part(&id, &name)?)
     })
     .await
