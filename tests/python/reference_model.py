@@ -294,10 +294,25 @@ class ReferenceModel:
             rows_d.append(zeros_u)
             if with_acceleration:
                 acceleration(point)
+        # "Validity": F_tyre_total_i = F_static_i + F_tyre_i, the dynamic rows plus a constant.
+        tyre_rows = range(4, 10)
+        for row in tyre_rows:
+            rows_c.append(rows_c[row])
+            rows_d.append(rows_d[row])
         self.Cy = np.array(rows_c)
         self.Dy = np.array(rows_d)
+        self.y0 = np.zeros(len(rows_c))
+        self.y0[-6:] = self.static_tyre_loads()
         self.output_names = output_names()
         assert self.Cy.shape[0] == len(self.output_names)
+
+    def static_tyre_loads(self) -> np.ndarray:
+        """F_static_i = -K(6+i) a_i.Y_s, positive in compression, with K Y_s = -g M r and r the
+        rigid unit vertical translation (z_a, z_w1, z_w2, z_e = 1), N."""
+        r = np.zeros(DOF_COUNT)
+        r[[DOF_NAMES.index(d) for d in ("z_a", "z_w1", "z_w2", "z_e")]] = 1.0
+        y_s = np.linalg.solve(self.K, -self.p["gravity"] * self.M @ r)
+        return np.array([-self.tyre_stiffness(i) * self.wheel[i - 1] @ y_s for i in range(1, 7)])
 
     def output_index(self, name: str) -> int:
         return self.output_names.index(name)
@@ -321,7 +336,7 @@ class ReferenceModel:
 
     def outputs(self, x, u) -> np.ndarray:
         """All outputs for states x (..., 22) and inputs u (..., 21)."""
-        return np.asarray(x) @ self.Cy.T + np.asarray(u) @ self.Dy.T
+        return np.asarray(x) @ self.Cy.T + np.asarray(u) @ self.Dy.T + self.y0
 
     # ---- exact discretisation -------------------------------------------------------------
 

@@ -124,7 +124,7 @@ def test_outputs_and_accelerations_for_an_arbitrary_state(simulate_cli):
     first = m.output_index("z_a_ddot")
     np.testing.assert_allclose(want[first:first + 11], acc, rtol=1e-12, atol=1e-12 * np.abs(acc).max())
     # Scale: the magnitude of the terms summed into each output (rounding is relative to it).
-    terms = np.abs(m.Cy) @ np.abs(x) + np.abs(m.Dy) @ np.abs(u)
+    terms = np.abs(m.Cy) @ np.abs(x) + np.abs(m.Dy) @ np.abs(u) + np.abs(m.y0)
     error = np.abs(outputs[0] - want) / terms
     worst = int(np.argmax(error))
     assert error[worst] < EVALUATION_TOLERANCE, f"{m.output_names[worst]}: {error[worst]:.2e}"
@@ -235,7 +235,8 @@ def test_builtin_tones_equal_the_exact_sinusoidal_solution(simulate_cli, h, step
     x_tone, y_tone = m.harmonic_run(t, m.builtin_tones())
     _, x_held, y_held = m.simulate(h, np.tile(u, (steps, 1)))
     assert_channels_close(states, x_tone + x_held, m.output_names[12:34], TRAJECTORY_TOLERANCE, "states")
-    assert_channels_close(outputs, y_tone + y_held, m.output_names, TRAJECTORY_TOLERANCE, "outputs")
+    # Superposed: the constant part of the outputs (the static tyre loads) counted once.
+    assert_channels_close(outputs, y_tone + y_held - m.y0, m.output_names, TRAJECTORY_TOLERANCE, "outputs")
 
 
 def test_tone_steady_amplitude_equals_the_frequency_response():
