@@ -457,39 +457,35 @@ async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     .await
 }
 
-/// Something drawn from a successful job's stored result (a plot, the CSV), off the runtime:
-/// from the stored part `part` when the result has it (results stored before parts existed
-/// do not), else from the whole result.
-async fn render_result<T: Send + 'static>(
+/// A stored part of a successful job's result (`Ok((true, part))`), or its whole result when
+/// it has no such part (`Ok((false, result))`: results stored before parts existed), or why
+/// there is none; one look at the job. The caller holds a [`result_read_turn`].
+async fn load_part_or_result(
     app: &Arc<App>,
     id: &str,
-    part: Option<String>,
-    render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
-) -> Result<T, Problem> {
-    let _turn = result_read_turn(app).await?;
-    let stored_part = match part {
-        Some(name) => load_part(app, id, name).await?,
-        None => None,
-    };
-    let body = match stored_part {
-        Some(body) => body,
-        None => load_result(app, id).await?,
-    };
+    part: String,
+) -> Result<(bool, String), Problem> {
+    let (app, id) = (Arc::clone(app), id.to_string());
     blocking(move || {
-        let result: ScenarioResult = serde_json::from_str(&body)
-            .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
-        render(&result)
+        let job = successful_job(&app, &id)?;
+        if let Some(body) = app.store.result_part(&id, &part)? {
+            return Ok((true, body));
+        }
+        let body = app.store.result(&id)?.ok_or_else(|| no_result(&job))?;
+        Ok((false, body))
     })
     .await
 }
 
-/// A part stored beside a successful job's result, if it has it. The caller holds a
-/// [`result_read_turn`].
-async fn load_part(app: &Arc<App>, id: &str, name: String) -> Result<Option<String>, Problem> {
-    let (app, id) = (Arc::clone(app), id.to_string());
+/// Something drawn from stored result JSON (a part or the whole), off the runtime.
+async fn render<T: Send + 'static>(
+    body: String,
+    render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
+) -> Result<T, Problem> {
     blocking(move || {
-        successful_job(&app, &id)?;
-        Ok(app.store.result_part(&id, &name)?)
+        let result: ScenarioResult = serde_json::from_str(&body)
+            .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
+        render(&result)
     })
     .await
 }
@@ -517,22 +513,19 @@ pub async fn job_time_series_csv(
     id: Result<Path<String>, PathRejection>,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
-    let stored = {
-        let _turn = result_read_turn(&app).await?;
-        load_part(&app, &id, CSV_PART.to_string()).await?
-    };
-    let csv = match stored {
-        Some(csv) => csv,
-        None => {
-            render_result(&app, &id, None, |result| {
+    let _turn = result_read_turn(&app).await?;
+    let csv = match load_part_or_result(&app, &id, CSV_PART.to_string()).await? {
+        (true, csv) => csv,
+        (false, result) => {
+            render(result, |result| {
                 time_series_csv(result).ok_or_else(|| {
                     Problem::new(
-                StatusCode::NOT_FOUND,
-                "no-time-series",
-                "No time series",
-                "the scenario did not ask for one: add \"time_series\": {\"rate_hz\": ...} to it",
-            )
-            .field("time_series", Value::Null)
+                        StatusCode::NOT_FOUND,
+                        "no-time-series",
+                        "No time series",
+                        "the scenario did not ask for one: add \"time_series\": {\"rate_hz\": ...} to it",
+                    )
+                    .field("time_series", Value::Null)
                 })
             })
             .await?
@@ -556,7 +549,9 @@ pub async fn job_plot(
         )
         .field("channel", file));
     };
-    let svg = render_result(&app, &id, Some(plot_part(&channel)), move |result| {
+    let _turn = result_read_turn(&app).await?;
+    let (_, body) = load_part_or_result(&app, &id, plot_part(&channel)).await?;
+    let svg = render(body, move |result| {
         agrivib_report::plot::channel_svg(result, &channel).ok_or_else(|| {
             Problem::new(
                 StatusCode::NOT_FOUND,
