@@ -44,8 +44,34 @@ pub fn program(names: &[&str]) -> PathBuf {
 /// A running chromedriver on a free loopback port.
 pub struct Driver {
     child: Child,
+    endpoint: Endpoint,
+}
+
+/// Where WebDriver commands go: the driver's root or one session's.
+struct Endpoint {
     base: String,
     agent: ureq::Agent,
+}
+
+impl Endpoint {
+    fn command<T: for<'de> Deserialize<'de>>(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+    ) -> T {
+        self.try_command(method, path, body)
+            .unwrap_or_else(|e| panic!("{method} {path}: {e}"))
+    }
+
+    fn try_command<T: for<'de> Deserialize<'de>>(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+    ) -> Result<T, String> {
+        send(&self.agent, method, &format!("{}{path}", self.base), body)
+    }
 }
 
 impl Driver {
@@ -69,17 +95,16 @@ impl Driver {
             .new_agent();
         let driver = Driver {
             child,
-            base: format!("http://127.0.0.1:{port}"),
-            agent,
+            endpoint: Endpoint {
+                base: format!("http://127.0.0.1:{port}"),
+                agent,
+            },
         };
         let deadline = Instant::now() + DRIVER_START_TIMEOUT;
         loop {
-            let status = send::<DriverStatus>(
-                &driver.agent,
-                "GET",
-                &format!("{}/status", driver.base),
-                None,
-            );
+            let status = driver
+                .endpoint
+                .try_command::<DriverStatus>("GET", "/status", None);
             if status.is_ok_and(|s| s.ready) {
                 return driver;
             }
@@ -104,23 +129,17 @@ impl Driver {
             },
             "goog:loggingPrefs": {"browser": "ALL", "performance": "ALL"},
         }}});
-        let created: NewSession = self.command("POST", "/session", Some(&capabilities));
+        let created: NewSession = self
+            .endpoint
+            .command("POST", "/session", Some(&capabilities));
         let session = Session {
-            base: format!("{}/session/{}", self.base, created.session_id),
-            agent: self.agent.clone(),
+            endpoint: Endpoint {
+                base: format!("{}/session/{}", self.endpoint.base, created.session_id),
+                agent: self.endpoint.agent.clone(),
+            },
         };
         session.set_viewport(width, height);
         session
-    }
-
-    fn command<T: for<'de> Deserialize<'de>>(
-        &self,
-        method: &str,
-        path: &str,
-        body: Option<&Value>,
-    ) -> T {
-        send(&self.agent, method, &format!("{}{path}", self.base), body)
-            .unwrap_or_else(|e| panic!("{method} {path}: {e}"))
     }
 }
 
@@ -204,32 +223,12 @@ pub struct LogEntry {
 
 /// A browser session; closed on drop.
 pub struct Session {
-    base: String,
-    agent: ureq::Agent,
+    endpoint: Endpoint,
 }
 
 impl Session {
-    fn command<T: for<'de> Deserialize<'de>>(
-        &self,
-        method: &str,
-        path: &str,
-        body: Option<&Value>,
-    ) -> T {
-        self.try_command(method, path, body)
-            .unwrap_or_else(|e| panic!("{method} {path}: {e}"))
-    }
-
-    fn try_command<T: for<'de> Deserialize<'de>>(
-        &self,
-        method: &str,
-        path: &str,
-        body: Option<&Value>,
-    ) -> Result<T, String> {
-        send(&self.agent, method, &format!("{}{path}", self.base), body)
-    }
-
     pub fn set_window(&self, width: u32, height: u32) {
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             "/window/rect",
             Some(&json!({"width": width, "height": height})),
@@ -239,7 +238,7 @@ impl Session {
     /// The page's viewport (what a screenshot shows) at exactly this size, through Chromium's
     /// DevTools (`--window-size` sets the outer window, which headless keeps a bar taller).
     pub fn set_viewport(&self, width: u32, height: u32) {
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             "/goog/cdp/execute",
             Some(
@@ -250,12 +249,14 @@ impl Session {
     }
 
     pub fn goto(&self, url: &str) {
-        let _: Value = self.command("POST", "/url", Some(&json!({ "url": url })));
+        let _: Value = self
+            .endpoint
+            .command("POST", "/url", Some(&json!({ "url": url })));
     }
 
     /// Runs a script (its `return` value, deserialised).
     pub fn script<T: for<'de> Deserialize<'de>>(&self, script: &str, args: &[Value]) -> T {
-        self.command(
+        self.endpoint.command(
             "POST",
             "/execute/sync",
             Some(&json!({"script": script, "args": args})),
@@ -291,7 +292,7 @@ impl Session {
     pub fn find(&self, selector: &str, timeout: Duration) -> Element {
         let deadline = Instant::now() + timeout;
         loop {
-            match self.try_command::<ElementReply>(
+            match self.endpoint.try_command::<ElementReply>(
                 "POST",
                 "/element",
                 Some(&json!({"using": "css selector", "value": selector})),
@@ -306,7 +307,7 @@ impl Session {
     }
 
     pub fn click(&self, element: &Element) {
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             &format!("/element/{}/click", element.0),
             Some(&json!({})),
@@ -315,12 +316,12 @@ impl Session {
 
     /// Clears a text field and types into it (key events, as a person would).
     pub fn type_into(&self, element: &Element, text: &str) {
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             &format!("/element/{}/clear", element.0),
             Some(&json!({})),
         );
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             &format!("/element/{}/value", element.0),
             Some(&json!({ "text": text })),
@@ -329,7 +330,7 @@ impl Session {
 
     /// Sends keys to an element (focusing it first), e.g. `\u{E007}` for Enter.
     pub fn send_keys(&self, element: &Element, text: &str) {
-        let _: Value = self.command(
+        let _: Value = self.endpoint.command(
             "POST",
             &format!("/element/{}/value", element.0),
             Some(&json!({ "text": text })),
@@ -347,14 +348,15 @@ impl Session {
 
     /// The page as a PNG.
     pub fn screenshot(&self, path: &Path) {
-        let encoded: String = self.command("GET", "/screenshot", None);
+        let encoded: String = self.endpoint.command("GET", "/screenshot", None);
         std::fs::write(path, base64_decode(&encoded)).expect("the screenshot is written");
     }
 
     /// The entries of a Chromium log (`browser`: the console; `performance`: DevTools
     /// events) since the last call.
     pub fn log(&self, kind: &str) -> Vec<LogEntry> {
-        self.command("POST", "/se/log", Some(&json!({ "type": kind })))
+        self.endpoint
+            .command("POST", "/se/log", Some(&json!({ "type": kind })))
     }
 
     pub fn element_json(element: &Element) -> Value {
@@ -364,7 +366,7 @@ impl Session {
 
 impl Drop for Session {
     fn drop(&mut self) {
-        let _ = send::<Value>(&self.agent, "DELETE", &self.base, None);
+        let _ = self.endpoint.try_command::<Value>("DELETE", "", None);
     }
 }
 
