@@ -144,29 +144,113 @@ pub fn road_response_psd(
     spatial_psd: impl Fn(f64) -> f64,
     frequencies_hz: &[f64],
 ) -> DMatrix<f64> {
+    let rows: Vec<usize> = (0..OUTPUT_COUNT).collect();
+    let densities = road_response_psd_of(ss, spatial_psd, frequencies_hz, &rows);
+    DMatrix::from_fn(OUTPUT_COUNT, frequencies_hz.len(), |r, c| densities[r][c])
+}
+
+/// [`road_response_psd`] of the outputs `rows` only: one density per row and frequency,
+/// (output unit)²/Hz.
+///
+/// Each frequency is solved in the second-order form `(K − ω²M + jωC) q = F u`, an 11 × 11
+/// system (the state is `x = [q; jω q]`), with each track's three wheels summed into one
+/// forcing before the solve: the same transfer function as `C (jωI − A)⁻¹ B + D`, at about a
+/// tenth of the work of the 22-state solve of [`FrequencyResponse`] for all outputs, which the
+/// tests use to check it.
+pub fn road_response_psd_of(
+    ss: &StateSpace,
+    spatial_psd: impl Fn(f64) -> f64,
+    frequencies_hz: &[f64],
+    rows: &[usize],
+) -> Vec<Vec<f64>> {
     let p = &ss.vehicle.parameters;
-    let mut out = DMatrix::zeros(OUTPUT_COUNT, frequencies_hz.len());
+    let mut out = vec![vec![0.0; frequencies_hz.len()]; rows.len()];
     for (col, &f) in frequencies_hz.iter().enumerate() {
         let gq = temporal_road_psd(&spatial_psd, p.speed, f);
         if gq == 0.0 || f <= 0.0 {
             continue;
         }
-        let fr = FrequencyResponse::new(ss, f);
+        let stiffness = DynamicStiffness::new(ss, f);
         for track in [[1, 3, 5], [2, 4, 6]] {
-            let mut sum = vec![Complex64::new(0.0, 0.0); OUTPUT_COUNT];
+            // The track's road as one input vector: wheel i's height delayed by d_i.
+            let mut u = [Complex64::new(0.0, 0.0); INPUT_COUNT];
             for i in track {
                 let delay = p.axle_distance(i) / p.speed;
                 let shift = Complex64::from_polar(1.0, -2.0 * PI * f * delay);
-                for (s, h) in sum.iter_mut().zip(fr.road(i)) {
-                    *s += h * shift;
-                }
+                u[ROAD_DISPLACEMENT + i - 1] = shift;
+                u[ROAD_VELOCITY + i - 1] = Complex64::new(0.0, stiffness.omega) * shift;
             }
-            for (r, s) in sum.iter().enumerate() {
-                out[(r, col)] += s.norm_sqr() * gq;
+            let x = stiffness.state(&u);
+            for (density, &r) in out.iter_mut().zip(rows) {
+                density[col] += stiffness.output(r, &x, &u).norm_sqr() * gq;
             }
         }
     }
     out
+}
+
+/// The dynamic stiffness `K − ω²M + jωC` factorised at one frequency, with the state
+/// response `x = [q; jω q]` to a complex input vector.
+struct DynamicStiffness<'a> {
+    ss: &'a StateSpace,
+    lu: nalgebra::LU<Complex64, nalgebra::Const<DOF_COUNT>, nalgebra::Const<DOF_COUNT>>,
+    omega: f64,
+}
+
+impl<'a> DynamicStiffness<'a> {
+    fn new(ss: &'a StateSpace, f_hz: f64) -> Self {
+        let omega = 2.0 * PI * f_hz;
+        let v = &ss.vehicle;
+        let m = SMatrix::<Complex64, DOF_COUNT, DOF_COUNT>::from_fn(|r, c| {
+            Complex::new(
+                v.stiffness[(r, c)] - omega * omega * v.mass[(r, c)],
+                omega * v.damping[(r, c)],
+            )
+        });
+        DynamicStiffness {
+            ss,
+            lu: m.lu(),
+            omega,
+        }
+    }
+
+    /// The steady-state complex state for input amplitudes `u` (the DOFs' force is
+    /// `forcing · u`, skipping the inputs that are 0).
+    fn state(&self, u: &[Complex64; INPUT_COUNT]) -> SMatrix<Complex64, STATE_COUNT, 1> {
+        let mut force = SMatrix::<Complex64, DOF_COUNT, 1>::zeros();
+        for (j, &uj) in u.iter().enumerate() {
+            if uj == Complex64::new(0.0, 0.0) {
+                continue;
+            }
+            for r in 0..DOF_COUNT {
+                force[r] += self.ss.forcing[(r, j)] * uj;
+            }
+        }
+        let q = self
+            .lu
+            .solve(&force)
+            .expect("K − ω²M + jωC is regular for a damped system");
+        let jw = Complex64::new(0.0, self.omega);
+        SMatrix::<Complex64, STATE_COUNT, 1>::from_fn(|r, _| {
+            if r < DOF_COUNT {
+                q[r]
+            } else {
+                jw * q[r - DOF_COUNT]
+            }
+        })
+    }
+
+    /// Output `r` of the state `x` and the inputs `u`: `C_r x + D_r u`.
+    fn output(
+        &self,
+        r: usize,
+        x: &SMatrix<Complex64, STATE_COUNT, 1>,
+        u: &[Complex64; INPUT_COUNT],
+    ) -> Complex64 {
+        let cx: Complex64 = (0..STATE_COUNT).map(|j| x[j] * self.ss.c[(r, j)]).sum();
+        let du: Complex64 = (0..INPUT_COUNT).map(|j| u[j] * self.ss.d[(r, j)]).sum();
+        cx + du
+    }
 }
 
 #[cfg(test)]
@@ -215,6 +299,73 @@ mod tests {
             .unwrap();
         let z_e = output_index("z_e").unwrap();
         assert!((h[z_e].re - y[8]).abs() < 1e-9 * y[8].abs());
+    }
+
+    /// The road-response PSD through the 22-state `FrequencyResponse` (all outputs, each
+    /// wheel solved apart), the formula of `road_response_psd` written out directly.
+    fn road_psd_by_the_state_space(
+        ss: &StateSpace,
+        spatial_psd: impl Fn(f64) -> f64,
+        f: f64,
+    ) -> Vec<f64> {
+        let p = &ss.vehicle.parameters;
+        let gq = temporal_road_psd(&spatial_psd, p.speed, f);
+        let fr = FrequencyResponse::new(ss, f);
+        let mut out = vec![0.0; OUTPUT_COUNT];
+        for track in [[1, 3, 5], [2, 4, 6]] {
+            let mut sum = vec![Complex64::new(0.0, 0.0); OUTPUT_COUNT];
+            for i in track {
+                let shift =
+                    Complex64::from_polar(1.0, -2.0 * PI * f * p.axle_distance(i) / p.speed);
+                for (s, h) in sum.iter_mut().zip(fr.road(i)) {
+                    *s += h * shift;
+                }
+            }
+            for (o, s) in out.iter_mut().zip(&sum) {
+                *o += s.norm_sqr() * gq;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_second_order_solve_is_the_state_space_response() {
+        // Two factorisations of the same transfer function differ by rounding times the
+        // condition of `jωI − A` (≲ 1/(2ζ) ~ 10² at a lightly damped mode): 1e-10 of each
+        // output's largest density over the grid is far above that and far below any error of
+        // substance (a wrong force column or delay moves densities by O(1)).
+        let mut p = Parameters::default();
+        p.speed = 30.0 / 3.6;
+        let ss = StateSpace::new(&p).unwrap();
+        let spatial = |n: f64| 1e-4 * (n / 0.1f64).powi(-2);
+        let mut frequencies: Vec<f64> = (1..400).map(|k| k as f64 * 0.1).collect();
+        frequencies.extend(natural_frequencies(&ss.vehicle));
+        let fast = road_response_psd(&ss, spatial, &frequencies);
+        let reference: Vec<Vec<f64>> = frequencies
+            .iter()
+            .map(|&f| road_psd_by_the_state_space(&ss, spatial, f))
+            .collect();
+        for r in 0..OUTPUT_COUNT {
+            let largest = reference.iter().map(|d| d[r]).fold(0.0, f64::max);
+            assert!(largest > 0.0, "output {r} responds to the road");
+            for (c, d) in reference.iter().enumerate() {
+                let error = (fast[(r, c)] - d[r]).abs();
+                assert!(
+                    error <= 1e-10 * largest,
+                    "output {r} at {} Hz: {} vs {}",
+                    frequencies[c],
+                    fast[(r, c)],
+                    d[r]
+                );
+            }
+        }
+        let rows = [3, 0, 17];
+        let some = road_response_psd_of(&ss, spatial, &frequencies, &rows);
+        for (k, &r) in rows.iter().enumerate() {
+            for c in 0..frequencies.len() {
+                assert_eq!(some[k][c], fast[(r, c)], "a row alone is the same row");
+            }
+        }
     }
 
     #[test]

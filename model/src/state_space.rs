@@ -244,6 +244,9 @@ pub struct StateSpace {
     pub b: InputMatrix,
     /// `M⁻¹`
     pub mass_inverse: Matrix11,
+    /// The inputs' forces on the DOFs, `[Kt Ct Ad Ae Ac Ah]`, N per unit input: `B`'s lower
+    /// half is `M⁻¹` times it.
+    pub forcing: SMatrix<f64, DOF_COUNT, INPUT_COUNT>,
     /// outputs `y = C x + D u + y_static`
     pub c: OutputStateMatrix,
     pub d: OutputInputMatrix,
@@ -363,6 +366,7 @@ impl StateSpace {
             a,
             b,
             mass_inverse,
+            forcing,
             c,
             d,
             static_outputs,

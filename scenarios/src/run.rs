@@ -33,7 +33,7 @@ use agrivib_model::analysis::{
     welch_psd_many_until, wk_weighting, Psd, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
-use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
+use agrivib_model::response::{natural_frequencies, road_response_psd_of, FrequencyResponse};
 use agrivib_model::road::{grade_gq_n0, patch_factor, road_psd};
 use agrivib_model::state_space::ENGINE_FORCE;
 use agrivib_model::{output_index, output_table, Model, Parameters, StateSpace};
@@ -375,9 +375,11 @@ fn spectral_channels(
                 sq
             }
         };
-        let density = road_response_psd(space, seen, chunk);
-        for (d, &c) in densities.iter_mut().zip(channels) {
-            d.extend(density.row(c).iter());
+        for (d, chunk_density) in densities
+            .iter_mut()
+            .zip(road_response_psd_of(space, seen, chunk, channels))
+        {
+            d.extend(chunk_density);
         }
         let done = ((n + 1) * SPECTRAL_CHUNK_BINS).min(frequency_hz.len());
         if !progress(done as f64 / frequency_hz.len() as f64) {
@@ -452,7 +454,7 @@ fn spectral_channels(
 }
 
 /// Frequencies of the spectral method's response computed between two calls of `progress`
-/// (one 22-state complex solve each, a few µs).
+/// (one 11 × 11 complex solve each, about a µs).
 const SPECTRAL_CHUNK_BINS: usize = 1024;
 
 /// A built-in tone's steady state in every output.

@@ -14,6 +14,10 @@
 //!   analysed sample at 10, 60, 120, 600, 1600 s (2560 Hz) and at 512, 2560, 10240 Hz (60 s),
 //!   each beside its neighbour; the road synthesis is a fixed cost per road, printed apart.
 //! - Peak RSS of the 600 s job at 2560 Hz, in a child process of its own.
+//! - Spectral: the road-response PSD of the 4 channels on the preset's grid (8 s segments
+//!   at 2560 Hz) by `road_response_psd_of` (11 × 11 second-order solve, the channels' rows),
+//!   against the 22-state `FrequencyResponse` of every output, wheel by wheel, that the
+//!   engine used before.
 //!
 //! `cargo bench -p agrivib-tests --bench model`
 
@@ -23,10 +27,12 @@ use agrivib_model::analysis::{
     PEAK_LOBE_HALF_WIDTH,
 };
 use agrivib_model::exact::Discretisation;
-use agrivib_model::road::{RandomRoad, Road};
+use agrivib_model::response::{road_response_psd_of, temporal_road_psd, FrequencyResponse};
+use agrivib_model::road::{grade_gq_n0, road_psd, RandomRoad, Road};
 use agrivib_model::simulation::{run, OutputRows};
 use agrivib_model::state_space::{
-    Input, State, INPUT_COUNT, OUTPUT_COUNT, ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT,
+    Input, State, StateSpace, INPUT_COUNT, OUTPUT_COUNT, ROAD_DISPLACEMENT, ROAD_VELOCITY,
+    STATE_COUNT,
 };
 use agrivib_model::{output_index, Model, Parameters, Simulator};
 use rustfft::num_complex::Complex64;
@@ -551,4 +557,64 @@ fn main() {
     if want("rss") {
         bench_rss();
     }
+    if want("spectral") {
+        bench_spectral();
+    }
+}
+
+/// The road-response PSD as the engine computed it before: per frequency the 22-state
+/// factorisation and every output's response to each wheel, summed over the track.
+fn road_psd_by_the_state_space(
+    space: &StateSpace,
+    spatial: &dyn Fn(f64) -> f64,
+    frequencies_hz: &[f64],
+) -> Vec<Vec<f64>> {
+    let p = &space.vehicle.parameters;
+    let mut out = vec![vec![0.0; frequencies_hz.len()]; OUTPUT_COUNT];
+    for (col, &f) in frequencies_hz.iter().enumerate() {
+        let gq = temporal_road_psd(spatial, p.speed, f);
+        if gq == 0.0 || f <= 0.0 {
+            continue;
+        }
+        let fr = FrequencyResponse::new(space, f);
+        for track in [[1, 3, 5], [2, 4, 6]] {
+            let mut sum = vec![Complex64::new(0.0, 0.0); OUTPUT_COUNT];
+            for i in track {
+                let delay = p.axle_distance(i) / p.speed;
+                let shift = Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * f * delay);
+                for (s, h) in sum.iter_mut().zip(fr.road(i)) {
+                    *s += h * shift;
+                }
+            }
+            for (r, s) in sum.iter().enumerate() {
+                out[r][col] += s.norm_sqr() * gq;
+            }
+        }
+    }
+    out
+}
+
+fn bench_spectral() {
+    let p = preset();
+    let space = StateSpace::new(&p).unwrap();
+    let gq = grade_gq_n0(p.road_grade);
+    let spatial = |n: f64| road_psd(gq, n, p.road_n_min, p.road_n_max);
+    let segment = 8 * 2560;
+    let df = 2560.0 / segment as f64;
+    let frequencies: Vec<f64> = (0..=segment / 2).map(|k| k as f64 * df).collect();
+    let rows = channels();
+    let (before, now, ratio) = time_pair(
+        || {
+            black_box(road_psd_by_the_state_space(&space, &spatial, &frequencies));
+        },
+        || {
+            black_box(road_response_psd_of(&space, spatial, &frequencies, &rows));
+        },
+    );
+    println!(
+        "spectral: road-response PSD of 4 channels, {} bins: {:.2} ms (22-state solve of every output, as before: {:.2} ms; ratio {ratio:.3})",
+        frequencies.len(),
+        now * 1e3,
+        before * 1e3
+    );
 }
