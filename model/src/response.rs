@@ -334,8 +334,10 @@ mod tests {
         // condition of `jωI − A` (≲ 1/(2ζ) ~ 10² at a lightly damped mode): 1e-10 of each
         // output's largest density over the grid is far above that and far below any error of
         // substance (a wrong force column or delay moves densities by O(1)).
-        let mut p = Parameters::default();
-        p.speed = 30.0 / 3.6;
+        let p = Parameters {
+            speed: 30.0 / 3.6,
+            ..Parameters::default()
+        };
         let ss = StateSpace::new(&p).unwrap();
         let spatial = |n: f64| 1e-4 * (n / 0.1f64).powi(-2);
         let mut frequencies: Vec<f64> = (1..400).map(|k| k as f64 * 0.1).collect();
