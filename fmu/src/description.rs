@@ -115,7 +115,7 @@ pub fn real(v: f64) -> String {
     }
 }
 
-fn start_attribute(v: &Variable) -> String {
+pub(crate) fn start_attribute(v: &Variable) -> String {
     match (v.kind, v.start) {
         (_, None) => String::new(),
         (VariableType::Real, Some(s)) => format!(" start=\"{}\"", real(s)),
@@ -130,7 +130,7 @@ fn start_attribute(v: &Variable) -> String {
 
 /// min/max of a Real or Integer parameter: its range in the model's parameter table, so that
 /// importers can check entries early (the FMU enforces the same range at every set).
-fn bounds(v: &Variable) -> String {
+pub(crate) fn bounds(v: &Variable) -> String {
     let crate::variables::Source::Parameter(i) = v.source else {
         return String::new();
     };
@@ -195,6 +195,58 @@ pub fn output_dependencies() -> Vec<Vec<usize>> {
         .collect()
 }
 
+/// `<UnitDefinitions>`: every unit a variable of `table` uses (FMI 2.0 and 3.0 write it alike).
+pub(crate) fn unit_definitions_xml(table: &VariableTable) -> String {
+    let mut x = String::new();
+    x.push_str("  <UnitDefinitions>\n");
+    for name in table.units() {
+        let u = UNITS
+            .iter()
+            .find(|u| u.name == name)
+            .unwrap_or_else(|| panic!("unit `{name}` has no definition"));
+        let mut base = String::new();
+        for (attr, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+            if e != 0 {
+                write!(base, " {attr}=\"{e}\"").unwrap();
+            }
+        }
+        if u.factor != 1.0 {
+            write!(base, " factor=\"{}\"", real(u.factor)).unwrap();
+        }
+        writeln!(x, "    <Unit name=\"{}\">", escape(u.name)).unwrap();
+        writeln!(x, "      <BaseUnit{base}/>").unwrap();
+        if let Some((d, factor)) = u.display {
+            writeln!(
+                x,
+                "      <DisplayUnit name=\"{}\" factor=\"{}\"/>",
+                escape(d),
+                real(factor)
+            )
+            .unwrap();
+        }
+        x.push_str("    </Unit>\n");
+    }
+    x.push_str("  </UnitDefinitions>\n");
+    x
+}
+
+/// `<LogCategories>`, each description passed through `describe` (the FMI 3.0 description
+/// names its own functions).
+pub(crate) fn log_categories_xml(describe: impl Fn(&str) -> String) -> String {
+    let mut x = String::new();
+    x.push_str("  <LogCategories>\n");
+    for (name, description) in LOG_CATEGORIES {
+        writeln!(
+            x,
+            "    <Category name=\"{name}\" description=\"{}\"/>",
+            escape(&describe(description))
+        )
+        .unwrap();
+    }
+    x.push_str("  </LogCategories>\n");
+    x
+}
+
 /// The modelDescription.xml.
 pub fn model_description_xml(table: &VariableTable) -> String {
     let mut x = String::new();
@@ -226,35 +278,7 @@ pub fn model_description_xml(table: &VariableTable) -> String {
     )
     .unwrap();
 
-    x.push_str("  <UnitDefinitions>\n");
-    for name in table.units() {
-        let u = UNITS
-            .iter()
-            .find(|u| u.name == name)
-            .unwrap_or_else(|| panic!("unit `{name}` has no definition"));
-        let mut base = String::new();
-        for (attr, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
-            if e != 0 {
-                write!(base, " {attr}=\"{e}\"").unwrap();
-            }
-        }
-        if u.factor != 1.0 {
-            write!(base, " factor=\"{}\"", real(u.factor)).unwrap();
-        }
-        writeln!(x, "    <Unit name=\"{}\">", escape(u.name)).unwrap();
-        writeln!(x, "      <BaseUnit{base}/>").unwrap();
-        if let Some((d, factor)) = u.display {
-            writeln!(
-                x,
-                "      <DisplayUnit name=\"{}\" factor=\"{}\"/>",
-                escape(d),
-                real(factor)
-            )
-            .unwrap();
-        }
-        x.push_str("    </Unit>\n");
-    }
-    x.push_str("  </UnitDefinitions>\n");
+    x.push_str(&unit_definitions_xml(table));
 
     x.push_str("  <TypeDefinitions>\n");
     x.push_str(
@@ -279,16 +303,7 @@ pub fn model_description_xml(table: &VariableTable) -> String {
     x.push_str("    </SimpleType>\n");
     x.push_str("  </TypeDefinitions>\n");
 
-    x.push_str("  <LogCategories>\n");
-    for (name, description) in LOG_CATEGORIES {
-        writeln!(
-            x,
-            "    <Category name=\"{name}\" description=\"{}\"/>",
-            escape(description)
-        )
-        .unwrap();
-    }
-    x.push_str("  </LogCategories>\n");
+    x.push_str(&log_categories_xml(|d| d.to_string()));
 
     writeln!(
         x,

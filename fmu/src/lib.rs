@@ -10,15 +10,24 @@
 //! - [`serialization`]: the serialized FMU state.
 //! - [`logging`]: the importer's logger and the log categories.
 //! - [`uri`]: the fmuResourceLocation URI.
-//! - `fmi2`: the 34 exported `fmi2*` functions.
+//! - `fmi2`: the 34 exported `fmi2*` functions (feature `fmi2`, the default).
+//! - [`description3`]: the FMI 3.0 modelDescription.xml from the same table.
+//! - `fmi3`: the exported `fmi3*` functions (feature `fmi3`, built by the `agrivib-fmu3`
+//!   cdylib).
+//! - `capi`: the C plumbing both layers share.
 //!
 //! `fmu/README.md` documents the decisions (value references, state machine, tolerances,
 //! serialization format).
 
+mod capi;
 pub mod derivatives;
 pub mod description;
+pub mod description3;
 pub mod documentation;
+#[cfg(feature = "fmi2")]
 mod fmi2;
+#[cfg(feature = "fmi3")]
+mod fmi3;
 pub mod instance;
 pub mod logging;
 pub mod serialization;
@@ -62,4 +71,31 @@ pub fn documentation_html() -> String {
 /// The GUID, the same in the XML and in fmi2Instantiate's check.
 pub fn guid() -> String {
     variables::VariableTable::new().guid()
+}
+
+/// The FMI 3.0 modelDescription.xml (packaged as AgriVehicle11Dof-fmi3.fmu by `cargo xtask fmu`).
+pub fn model_description3_xml() -> String {
+    description3::model_description3_xml(&variables::VariableTable::new())
+}
+
+/// [`model_description3_xml`] with `generationDateAndTime`, as [`model_description_xml_dated`].
+pub fn model_description3_xml_dated(date_and_time: &str) -> String {
+    let xml = model_description3_xml();
+    let tool = format!(
+        "generationTool=\"agrivib-fmu {}\"",
+        env!("CARGO_PKG_VERSION")
+    );
+    xml.replacen(
+        &tool,
+        &format!(
+            "{tool} generationDateAndTime=\"{}\"",
+            description::escape(date_and_time)
+        ),
+        1,
+    )
+}
+
+/// The FMI 3.0 instantiationToken, the same in the XML and in fmi3InstantiateCoSimulation's check.
+pub fn instantiation_token() -> String {
+    description3::instantiation_token(&variables::VariableTable::new())
 }

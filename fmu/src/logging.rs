@@ -19,6 +19,21 @@ pub type LoggerCallback = unsafe extern "C" fn(
     ...
 );
 
+/// fmi3LogMessageCallback: not variadic in FMI 3.0; the message is complete text.
+pub type LogMessageCallback = unsafe extern "C" fn(
+    instance_environment: *mut c_void,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+);
+
+/// The importer's logging function: FMI 2.0's variadic one (called with `"%s"`) or FMI 3.0's.
+#[derive(Clone, Copy)]
+enum Sink {
+    Fmi2(LoggerCallback),
+    Fmi3(LogMessageCallback),
+}
+
 /// The status codes of fmi2Status.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -64,7 +79,7 @@ impl Category {
 
 /// The logger of one instance.
 pub struct Logger {
-    callback: Option<LoggerCallback>,
+    callback: Option<Sink>,
     environment: *mut c_void,
     instance_name: CString,
     enabled: [bool; CATEGORY_COUNT],
@@ -73,6 +88,35 @@ pub struct Logger {
 impl Logger {
     pub fn new(
         callback: Option<LoggerCallback>,
+        environment: *mut c_void,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Logger {
+        Self::with_sink(
+            callback.map(Sink::Fmi2),
+            environment,
+            instance_name,
+            logging_on,
+        )
+    }
+
+    /// The logger of an FMI 3.0 instance (`fmi3LogMessageCallback`, its instance environment).
+    pub fn new_fmi3(
+        callback: Option<LogMessageCallback>,
+        environment: *mut c_void,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Logger {
+        Self::with_sink(
+            callback.map(Sink::Fmi3),
+            environment,
+            instance_name,
+            logging_on,
+        )
+    }
+
+    fn with_sink(
+        callback: Option<Sink>,
         environment: *mut c_void,
         instance_name: &str,
         logging_on: bool,
@@ -97,12 +141,12 @@ impl Logger {
         if !self.enabled(category) {
             return;
         }
-        if let Some(callback) = self.callback {
-            let category = c_string(category.name());
-            let message = c_string(message);
-            // SAFETY: the callback and environment are the importer's, given to
-            // fmi2Instantiate; the strings live until the call returns.
-            unsafe {
+        let category = c_string(category.name());
+        let message = c_string(message);
+        // SAFETY: the callback and environment are the importer's, given to fmi2Instantiate
+        // or fmi3InstantiateCoSimulation; the strings live until the call returns.
+        match self.callback {
+            Some(Sink::Fmi2(callback)) => unsafe {
                 callback(
                     self.environment,
                     self.instance_name.as_ptr(),
@@ -111,7 +155,16 @@ impl Logger {
                     c"%s".as_ptr(),
                     message.as_ptr(),
                 );
-            }
+            },
+            Some(Sink::Fmi3(callback)) => unsafe {
+                callback(
+                    self.environment,
+                    status as c_int,
+                    category.as_ptr(),
+                    message.as_ptr(),
+                );
+            },
+            None => {}
         }
     }
 

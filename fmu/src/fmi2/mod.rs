@@ -18,13 +18,14 @@
 //! `fmi2Component` returned by `fmi2Instantiate` and not yet freed).
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
+pub(crate) use crate::capi::*;
 use crate::instance::{allowed, calculated_values, Instance, InstanceData, Mode, Run};
 use crate::logging::{Category, Logger, LoggerCallback, Status};
 use crate::serialization;
 use crate::uri::{parse_resource_location, Location};
 use crate::variables::{Access, VariableTable};
 use agrivib_model::Simulator;
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, c_void};
 use std::fmt::Display;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
@@ -73,112 +74,6 @@ struct Handle {
 struct Snapshot {
     magic: u64,
     data: InstanceData,
-}
-
-/// Entries of an argument array shown in a `logCalls` message.
-const LOGGED_ENTRIES: usize = 24;
-
-fn list<T: Display>(values: &[T]) -> String {
-    let mut s: Vec<String> = values
-        .iter()
-        .take(LOGGED_ENTRIES)
-        .map(|v| v.to_string())
-        .collect();
-    if values.len() > LOGGED_ENTRIES {
-        s.push(format!("... ({} in all)", values.len()));
-    }
-    format!("[{}]", s.join(", "))
-}
-
-/// A C array argument of `n` entries, read one entry at a time and never turned into a
-/// slice: the count is the caller's word, so entries are read only as far as the checks
-/// reach (a bad reference ends the call before anything past it is read).
-#[derive(Clone, Copy)]
-struct CArray<T> {
-    p: *const T,
-    n: usize,
-}
-
-impl<T: Copy> CArray<T> {
-    /// NULL is an error unless `n` is 0.
-    fn new(p: *const T, n: usize, what: &str) -> Result<Self, String> {
-        if n != 0 && p.is_null() {
-            Err(format!("{what} is NULL"))
-        } else {
-            Ok(CArray { p, n })
-        }
-    }
-
-    /// Entry k < n.
-    fn get(&self, k: usize) -> T {
-        assert!(k < self.n, "entry {k} of an array of {}", self.n);
-        // SAFETY: the caller passed an array of n entries (the FMI contract), k < n.
-        unsafe { self.p.add(k).read() }
-    }
-}
-
-/// An output array of `n` entries, written one entry at a time.
-#[derive(Clone, Copy)]
-struct CArrayMut<T> {
-    p: *mut T,
-    n: usize,
-}
-
-impl<T> CArrayMut<T> {
-    fn new(p: *mut T, n: usize, what: &str) -> Result<Self, String> {
-        if n != 0 && p.is_null() {
-            Err(format!("{what} is NULL"))
-        } else {
-            Ok(CArrayMut { p, n })
-        }
-    }
-
-    fn set(&self, k: usize, value: T) {
-        assert!(k < self.n, "entry {k} of an array of {}", self.n);
-        // SAFETY: the caller passed an array of n entries (the FMI contract), k < n.
-        unsafe { self.p.add(k).write(value) }
-    }
-}
-
-/// The value references of a call for a `logCalls` message, and how many of them lead the
-/// array as valid references: at most [`LOGGED_ENTRIES`], none past the first reference that
-/// is no variable (so that logging reads no further than the checks do).
-fn logged_references(inst: &Instance, vr: *const Fmi2ValueReference, n: usize) -> (String, usize) {
-    let Ok(vrs) = CArray::new(vr, n, "vr") else {
-        return ("NULL".into(), 0);
-    };
-    let mut shown = Vec::new();
-    let mut valid = 0;
-    for k in 0..n.min(LOGGED_ENTRIES) {
-        let r = vrs.get(k);
-        shown.push(r.to_string());
-        if inst.table.get(r).is_none() {
-            break;
-        }
-        valid = k + 1;
-    }
-    if n > shown.len() {
-        shown.push(format!("... ({n} in all)"));
-    }
-    (format!("[{}]", shown.join(", ")), valid)
-}
-
-/// The first `count` entries of an argument array for a `logCalls` message.
-fn logged_values<T: Copy + Display>(p: *const T, count: usize) -> String {
-    match CArray::new(p, count, "") {
-        Ok(values) => list(&(0..count).map(|k| values.get(k)).collect::<Vec<_>>()),
-        Err(_) => "NULL".into(),
-    }
-}
-
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
-    }
 }
 
 unsafe fn handle<'a>(c: Fmi2Component) -> Option<&'a mut Handle> {
@@ -243,31 +138,6 @@ unsafe fn call(
             Status::Error
         }
     }
-}
-
-/// An argument array of length `n`; NULL is an error unless `n` is 0.
-unsafe fn array<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        Ok(&[])
-    } else if p.is_null() {
-        Err(format!("{what} is NULL"))
-    } else {
-        Ok(std::slice::from_raw_parts(p, n))
-    }
-}
-
-unsafe fn array_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if p.is_null() {
-        Err(format!("{what} is NULL"))
-    } else {
-        Ok(std::slice::from_raw_parts_mut(p, n))
-    }
-}
-
-unsafe fn text(p: *const c_char) -> Option<String> {
-    (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned())
 }
 
 unsafe fn snapshot<'a>(p: Fmi2FmuState) -> Result<&'a mut Snapshot, String> {
