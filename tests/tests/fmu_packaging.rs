@@ -221,7 +221,6 @@ fn two_clones_package_the_same_bytes() {
     let workspace = fmi::workspace();
     let dir = TempDir::new("repro");
     let clones = [dir.0.join("a"), dir.0.join("second-clone").join("deeper")];
-    let shared_build = workspace.join("target/fmu-build");
     let python = std::env::var("AGRIVIB_PYTHON").expect("AGRIVIB_PYTHON (the venv's python)");
     let mut packages = Vec::new();
     for clone in &clones {
@@ -233,32 +232,40 @@ fn two_clones_package_the_same_bytes() {
             .status()
             .unwrap();
         assert!(status.success(), "git clone");
-        // the dependencies as built for the shipped binary; the workspace crates rebuilt
+        // the dependencies as built for the shipped binaries (FMI 2.0 and FMI 3.0, each in
+        // its own folder); the workspace crates rebuilt
         let target = clone.join("target");
         std::fs::create_dir_all(&target).unwrap();
-        let status = Command::new("cp")
-            .args(["-a"])
-            .arg(&shared_build)
-            .arg(target.join("fmu-build"))
-            .status()
-            .unwrap();
-        assert!(status.success(), "copy the dependency build");
-        let status = Command::new("cargo")
-            .args([
-                "clean",
-                "--release",
-                "--target",
-                "x86_64-unknown-linux-gnu",
-                "-p",
-                "agrivib-model",
-                "-p",
-                "agrivib-fmu",
-            ])
-            .env("CARGO_TARGET_DIR", target.join("fmu-build"))
-            .current_dir(clone)
-            .status()
-            .unwrap();
-        assert!(status.success(), "cargo clean the workspace crates");
+        for (folder, packages) in [
+            ("fmu-build", &["agrivib-model", "agrivib-fmu"][..]),
+            (
+                "fmu3-build",
+                &["agrivib-model", "agrivib-fmu", "agrivib-fmu3"][..],
+            ),
+        ] {
+            let shared = workspace.join("target").join(folder);
+            if !shared.exists() {
+                continue;
+            }
+            let status = Command::new("cp")
+                .args(["-a"])
+                .arg(&shared)
+                .arg(target.join(folder))
+                .status()
+                .unwrap();
+            assert!(status.success(), "copy the dependency build");
+            let mut clean = Command::new("cargo");
+            clean.args(["clean", "--release", "--target", "x86_64-unknown-linux-gnu"]);
+            for p in packages {
+                clean.args(["-p", p]);
+            }
+            let status = clean
+                .env("CARGO_TARGET_DIR", target.join(folder))
+                .current_dir(clone)
+                .status()
+                .unwrap();
+            assert!(status.success(), "cargo clean the workspace crates");
+        }
         let out = Command::new(xtask_binary())
             .arg("fmu")
             .env("AGRIVIB_XTASK_ROOT", clone)
@@ -272,12 +279,20 @@ fn two_clones_package_the_same_bytes() {
             clone.display(),
             String::from_utf8_lossy(&out.stderr)
         );
-        packages.push(std::fs::read(clone.join("target/fmu/AgriVehicle11Dof.fmu")).unwrap());
+        packages.push([
+            std::fs::read(clone.join("target/fmu/AgriVehicle11Dof.fmu")).unwrap(),
+            std::fs::read(clone.join("target/fmu/AgriVehicle11Dof-fmi3.fmu")).unwrap(),
+        ]);
     }
-    assert!(
-        packages[0] == packages[1],
-        "the two clones packaged different bytes ({} and {} bytes)",
-        packages[0].len(),
-        packages[1].len()
-    );
+    for (k, name) in ["AgriVehicle11Dof.fmu", "AgriVehicle11Dof-fmi3.fmu"]
+        .iter()
+        .enumerate()
+    {
+        assert!(
+            packages[0][k] == packages[1][k],
+            "the two clones packaged different {name} ({} and {} bytes)",
+            packages[0][k].len(),
+            packages[1][k].len()
+        );
+    }
 }

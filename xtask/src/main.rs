@@ -1,8 +1,9 @@
 //! `cargo xtask <task>`: the project's tasks, so that CI and a newcomer run the same steps.
 //!
-//! - `fmu`: build the FMU's shipped binary (zig against glibc 2.28, remapped paths, stripped)
-//!   and package `target/fmu/AgriVehicle11Dof.fmu`; `--merge OTHER.fmu ...` then adds the
-//!   `binaries/` of FMUs built on other platforms (`merge BASE.fmu OTHER.fmu ...` alone).
+//! - `fmu`: build the FMUs' shipped binaries (zig against glibc 2.28, remapped paths, stripped)
+//!   and package `target/fmu/AgriVehicle11Dof.fmu` (FMI 2.0) and
+//!   `target/fmu/AgriVehicle11Dof-fmi3.fmu` (FMI 3.0); `--merge OTHER.fmu ...` then adds the
+//!   `binaries/` of FMI 2.0 FMUs built on other platforms (`merge BASE.fmu OTHER.fmu ...` alone).
 //! - `cross-check`: the FMI cross-check package under `target/cross-check/`.
 //! - `test`: install the Debian tools the suites use (curl, jq, binutils, chromium and
 //!   chromium-driver) when missing, build everything, make `.venv` (numpy, scipy, fmpy,
@@ -20,6 +21,8 @@ use std::process::{Command, ExitCode};
 const PYTHON_REQUIREMENTS: &str = "tests/python/requirements.txt";
 const VENV: &str = ".venv";
 const FMU_NAME: &str = "AgriVehicle11Dof";
+/// The FMI 3.0 FMU's file name (its modelIdentifier, and so its binary's name, is FMU_NAME).
+const FMU3_NAME: &str = "AgriVehicle11Dof-fmi3";
 
 fn main() -> ExitCode {
     let task = std::env::args().nth(1).unwrap_or_default();
@@ -170,6 +173,54 @@ fn zig_linker(python: &Path) -> Result<PathBuf, String> {
     Ok(script)
 }
 
+/// Which FMU a build is for.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Fmi {
+    V2,
+    V3,
+}
+
+impl Fmi {
+    fn package(self) -> &'static str {
+        match self {
+            Fmi::V2 => "agrivib-fmu",
+            Fmi::V3 => "agrivib-fmu3",
+        }
+    }
+
+    /// Its own target folder: the two builds compile agrivib-fmu with different features,
+    /// and a shared folder would let one build's library replace the other's.
+    fn target_folder(self) -> &'static str {
+        match self {
+            Fmi::V2 => "fmu-build",
+            Fmi::V3 => "fmu3-build",
+        }
+    }
+
+    /// The FMI 3.0 platform tuple of this machine (FMI 2.0's folder is [`platform`]'s).
+    fn platform_folder(self) -> &'static str {
+        match self {
+            Fmi::V2 => platform().0,
+            Fmi::V3 => match (std::env::consts::OS, std::env::consts::ARCH) {
+                ("windows", _) => "x86_64-windows",
+                ("macos", "aarch64") => "aarch64-darwin",
+                ("macos", _) => "x86_64-darwin",
+                ("linux", "aarch64") => "aarch64-linux",
+                _ => "x86_64-linux",
+            },
+        }
+    }
+
+    /// cargo's file name of the library.
+    fn library_file(self) -> String {
+        let file = platform().2;
+        match self {
+            Fmi::V2 => file.to_string(),
+            Fmi::V3 => file.replace("agrivib_fmu", "agrivib_fmu3"),
+        }
+    }
+}
+
 /// The FMI platform folder, the binary's extension and cargo's file name for this machine.
 fn platform() -> (&'static str, &'static str, &'static str) {
     match (std::env::consts::OS, std::env::consts::ARCH) {
@@ -188,9 +239,9 @@ fn platform() -> (&'static str, &'static str, &'static str) {
 /// workspace's sources by relative path, the registry's sources are remapped to `/cargo`, and
 /// the flags name no clone path (a flag that did, such as a remap of the clone's root, would
 /// change every crate's `-C metadata` and with it the code's layout from clone to clone).
-fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
+fn build_shipped_library(python: &Path, fmi: Fmi) -> Result<PathBuf, String> {
     let root = root();
-    let target_dir = root.join("target").join("fmu-build");
+    let target_dir = root.join("target").join(fmi.target_folder());
     let cargo_home = std::env::var("CARGO_HOME")
         .map(PathBuf::from)
         .unwrap_or_else(|_| {
@@ -199,13 +250,14 @@ fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
     let rustflags = format!("--remap-path-prefix={}=/cargo", cargo_home.display());
     let mut build = cargo();
     build
-        .args(["build", "--release", "-p", "agrivib-fmu"])
+        .args(["build", "--release", "-p", fmi.package()])
         .env("CARGO_TARGET_DIR", &target_dir)
         .env("CARGO_ENCODED_RUSTFLAGS", rustflags)
         .env("CARGO_PROFILE_RELEASE_DEBUG", "0")
         .env("CARGO_PROFILE_RELEASE_STRIP", "symbols")
         .env_remove("RUSTFLAGS");
-    let (folder, _, file) = platform();
+    let (folder, _, _) = platform();
+    let file = fmi.library_file();
     let release = if folder == "linux64" {
         let linker = zig_linker(python)?;
         build
@@ -222,11 +274,55 @@ fn build_shipped_library(python: &Path) -> Result<PathBuf, String> {
     Ok(release.join(file))
 }
 
-/// Builds the shipped binary and writes the .fmu archive (fixed entry order, times and
-/// permissions: the same bytes from every clone of a commit).
+/// Builds the shipped binaries and writes both .fmu archives (fixed entry order, times and
+/// permissions: the same bytes from every clone of a commit). Returns the FMI 2.0 FMU's path
+/// (the FMI 3.0 one is [`fmu3_path`]).
 fn package_fmu() -> Result<PathBuf, String> {
+    let path = package_fmu2()?;
+    package_fmu3()?;
+    Ok(path)
+}
+
+/// `target/fmu/AgriVehicle11Dof-fmi3.fmu`.
+fn fmu3_path() -> PathBuf {
+    root()
+        .join("target")
+        .join("fmu")
+        .join(format!("{FMU3_NAME}.fmu"))
+}
+
+/// The FMI 3.0 FMU: its modelDescription.xml (dated like the FMI 2.0 one) and its binary under
+/// `binaries/<platform tuple>/` (not committed: its XML follows the table as the FMI 2.0 one's
+/// does, and `fmu/tests` check it against the table).
+fn package_fmu3() -> Result<PathBuf, String> {
     let python = ensure_venv()?;
-    let library = build_shipped_library(&python)?;
+    let library = build_shipped_library(&python, Fmi::V3)?;
+    let binary = fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
+    let xml = match source_date() {
+        Some(date) => agrivib_fmu::model_description3_xml_dated(&date),
+        None => agrivib_fmu::model_description3_xml(),
+    };
+    let path = fmu3_path();
+    fs::create_dir_all(path.parent().unwrap()).map_err(|e| e.to_string())?;
+    let entries: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".into(), xml.into_bytes()),
+        (
+            format!(
+                "binaries/{}/{FMU_NAME}.{}",
+                Fmi::V3.platform_folder(),
+                platform().1
+            ),
+            binary,
+        ),
+    ];
+    write_archive(&path, &entries)?;
+    Ok(path)
+}
+
+/// The FMI 2.0 FMU.
+fn package_fmu2() -> Result<PathBuf, String> {
+    let python = ensure_venv()?;
+    let library = build_shipped_library(&python, Fmi::V2)?;
     let root = root();
     let binary = fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
     let xml = agrivib_fmu::model_description_xml();
@@ -376,6 +472,7 @@ fn fmu_task() -> Result<(), String> {
         Some(other) => return Err(format!("unknown argument `{other}` (--merge A.fmu ...)")),
     }
     println!("wrote {}", path.display());
+    println!("wrote {}", fmu3_path().display());
     Ok(())
 }
 
@@ -499,6 +596,7 @@ fn ensure_venv() -> Result<PathBuf, String> {
 fn suite_env(cmd: &mut Command, fmu: &Path, python: &Path) {
     let target = root().join("target");
     cmd.env("AGRIVIB_FMU", fmu)
+        .env("AGRIVIB_FMU3", fmu3_path())
         .env(
             "AGRIVIB_FMU_LIBRARY",
             target.join("release").join("libagrivib_fmu.so"),
