@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -80,8 +81,13 @@ def test_fmpy_validate_finds_no_problems():
     assert description.fmiVersion == "3.0"
     cs = description.coSimulation
     assert cs.providesIntermediateUpdate and cs.mightReturnEarlyFromDoStep
-    assert cs.canGetAndSetFMUState and cs.canSerializeFMUState
-    assert cs.providesDirectionalDerivatives and cs.providesAdjointDerivatives
+    # fmpy 0.3.32 keeps its FMI 2.0 attribute names (canGetAndSetFMUstate), and does not read
+    # FMI 3.0's providesDirectionalDerivatives (its schema, which validated the file, has it)
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.providesAdjointDerivatives
+    assert cs.canHandleVariableCommunicationStepSize and cs.maxOutputDerivativeOrder == 2
+    with zipfile.ZipFile(path) as archive:
+        xml = archive.read("modelDescription.xml").decode()
+    assert 'providesDirectionalDerivatives="true"' in xml
 
 
 def test_input_arrays_match_the_numpy_solution_and_the_fmi2_fmu(unzipped):

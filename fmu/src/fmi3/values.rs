@@ -94,8 +94,7 @@ fn check_family(
 /// fmi3Get<T>: every reference checked before the first value is written.
 unsafe fn get_converted<T>(
     c: Fmi3Instance,
-    function: &str,
-    t: ValueType,
+    (function, t): (&str, ValueType),
     vr: *const Fmi3ValueReference,
     nvr: usize,
     value: *mut T,
@@ -141,8 +140,7 @@ unsafe fn get_converted<T>(
 /// fmi3Set<T>: every reference checked before the first value is read, all or nothing.
 unsafe fn set_converted<T: Copy + Display>(
     c: Fmi3Instance,
-    function: &str,
-    t: ValueType,
+    (function, t): (&str, ValueType),
     vr: *const Fmi3ValueReference,
     nvr: usize,
     value: *const T,
@@ -182,8 +180,7 @@ macro_rules! getter_setter {
         ) -> Status {
             get_converted(
                 c,
-                stringify!($get),
-                $family,
+                (stringify!($get), $family),
                 vr,
                 nvr,
                 values,
@@ -202,8 +199,7 @@ macro_rules! getter_setter {
         ) -> Status {
             set_converted(
                 c,
-                stringify!($set),
-                $family,
+                (stringify!($set), $family),
                 vr,
                 nvr,
                 values,
@@ -314,8 +310,7 @@ pub unsafe extern "C" fn fmi3GetString(
 ) -> Status {
     get_converted(
         c,
-        "fmi3GetString",
-        ValueType::String,
+        ("fmi3GetString", ValueType::String),
         vr,
         nvr,
         values,
@@ -336,8 +331,7 @@ pub unsafe extern "C" fn fmi3SetString(
     let pointers = values as *const usize;
     set_converted(
         c,
-        "fmi3SetString",
-        ValueType::String,
+        ("fmi3SetString", ValueType::String),
         vr,
         nvr,
         pointers,
@@ -357,8 +351,7 @@ pub unsafe extern "C" fn fmi3GetBinary(
 ) -> Status {
     get_converted(
         c,
-        "fmi3GetBinary",
-        ValueType::Binary,
+        ("fmi3GetBinary", ValueType::Binary),
         vr,
         nvr,
         values,
@@ -379,8 +372,7 @@ pub unsafe extern "C" fn fmi3SetBinary(
     let pointers = values as *const usize;
     set_converted(
         c,
-        "fmi3SetBinary",
-        ValueType::Binary,
+        ("fmi3SetBinary", ValueType::Binary),
         vr,
         nvr,
         pointers,
@@ -398,8 +390,7 @@ pub unsafe extern "C" fn fmi3GetClock(
 ) -> Status {
     get_converted(
         c,
-        "fmi3GetClock",
-        ValueType::Clock,
+        ("fmi3GetClock", ValueType::Clock),
         vr,
         nvr,
         values,
@@ -417,8 +408,7 @@ pub unsafe extern "C" fn fmi3SetClock(
 ) -> Status {
     set_converted(
         c,
-        "fmi3SetClock",
-        ValueType::Clock,
+        ("fmi3SetClock", ValueType::Clock),
         vr,
         nvr,
         values,
