@@ -328,9 +328,19 @@ pub struct Environment {
     pub log: Mutex<Vec<(c_int, String, String)>>,
     pub updates: Mutex<Vec<Update>>,
     pub early_return: Mutex<Option<(usize, f64)>>,
+    /// when set, the callback calls fmi3GetFloat64(time) on this instance (an address) and
+    /// records the status in `reentry_status`
+    pub call_back_into: Mutex<Option<usize>>,
+    pub reentry_status: Mutex<Vec<c_int>>,
 }
 
-unsafe extern "C" fn log_message(
+/// The harness's fmi3LogMessageCallback: the message goes to the environment's log.
+///
+/// # Safety
+///
+/// `env` is an [`Environment`]; `category` and `message` are NUL-terminated or NULL (the FMU
+/// calls it so).
+pub unsafe extern "C" fn log_message(
     env: *mut c_void,
     status: c_int,
     category: *const c_char,
@@ -371,6 +381,12 @@ unsafe extern "C" fn intermediate_update(
         step_finished,
         can_return_early,
     });
+    drop(updates);
+    if let Some(instance) = *env.call_back_into.lock().unwrap() {
+        let mut value = f64::NAN;
+        let status = (library().f.get_float64)(instance as Instance3, &0, 1, &mut value, 1);
+        env.reentry_status.lock().unwrap().push(status);
+    }
     if let Some((at, tau)) = *env.early_return.lock().unwrap() {
         if at == n {
             *early_return_requested = true;
@@ -551,6 +567,8 @@ impl Instance {
         s
     }
 
+    // The state is an opaque handle the FMU checks; this side never dereferences it.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn serialize(&self, state: FmuState) -> Vec<u8> {
         let mut size = 0;
         assert_eq!(

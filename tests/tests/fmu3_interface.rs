@@ -66,7 +66,7 @@ fn instantiation_checks_its_arguments_and_other_interfaces_are_refused() {
     let name = CString::new("x").unwrap();
     let wrong = CString::new(fmi::model_description().guid.as_str()).unwrap();
     let token = CString::new(md3().token.as_str()).unwrap();
-    let log = unsafe { std::mem::transmute::<*const (), fmi3::LogMessage>(logger() as *const ()) };
+    let log: fmi3::LogMessage = fmi3::log_message;
     unsafe {
         let c = (f.instantiate)(
             name.as_ptr(),
@@ -139,16 +139,6 @@ fn instantiation_checks_its_arguments_and_other_interfaces_are_refused() {
     }
 }
 
-/// The harness's FMI 3.0 logger (the environment's log).
-fn logger() -> *const () {
-    unsafe extern "C" fn log(env: *mut std::ffi::c_void, status: i32, _c: *const i8, m: *const i8) {
-        let env = &*(env as *const fmi3::Environment);
-        let m = std::ffi::CStr::from_ptr(m).to_string_lossy().into_owned();
-        env.log.lock().unwrap().push((status, String::new(), m));
-    }
-    log as *const ()
-}
-
 #[test]
 fn the_lifecycle_runs_and_resets() {
     let i = Instance::new("life", PLAIN);
@@ -184,7 +174,8 @@ fn illegal_calls_are_logged_and_refused() {
     assert_eq!(unsafe { (i.f.reset)(i.c) }, OK);
     assert_eq!(i.get(&out), Err(ERROR));
     // in StepMode: parameters fixed, no event or configuration mode, no ME function
-    let cases: [(&str, fn(&Instance) -> i32); 4] = [
+    type Call = fn(&Instance) -> i32;
+    let cases: [(&str, Call); 4] = [
         ("fixed", |i| i.set(&[md3().vr("K1")], &[1.0])),
         ("no Event Mode", |i| unsafe { (i.f.enter_event_mode)(i.c) }),
         ("no Event Mode", |i| unsafe { (i.f.enter_step_mode)(i.c) }),

@@ -298,3 +298,21 @@ fn early_return_before_the_substep_s_end_returns_there_and_is_ignored_when_not_a
     assert!((s.last_successful_time - 0.11).abs() <= 1e-15);
     assert!(i.updates().iter().all(|u| !u.can_return_early));
 }
+
+#[test]
+fn a_call_from_the_intermediate_update_callback_is_refused_and_logged() {
+    let i = Instance::running("reentry", WITH_UPDATES, &ROAD);
+    *i.env.call_back_into.lock().unwrap() = Some(i.c as usize);
+    i.step_ok(0.0, H);
+    let statuses = i.env.reentry_status.lock().unwrap().clone();
+    assert_eq!(statuses, vec![ERROR; road_substeps(H)]);
+    assert!(
+        i.logged(&["fmi3GetFloat64", "intermediate-update callback"]),
+        "{:?}",
+        i.messages()
+    );
+    // the step itself went through, and the instance is usable afterwards
+    *i.env.call_back_into.lock().unwrap() = None;
+    assert_eq!(i.get(&[0]).unwrap(), vec![H]);
+    i.step_ok(H, H);
+}
