@@ -286,3 +286,73 @@ fn states_roll_back_and_serialize_with_their_own_token() {
     assert_eq!(i.free_state(&mut state), OK);
     assert!(state.is_null());
 }
+
+/// `<Output valueReference="r" dependencies="a b ..."/>` of the modelDescription, by reference.
+fn declared_dependencies() -> Vec<(u32, Vec<u32>)> {
+    let xml = &fmi3::unpacked().model_description;
+    xml.split("<Output ")
+        .skip(1)
+        .map(|tag| {
+            let tag = &tag[..tag.find("/>").unwrap()];
+            let value = |name: &str| {
+                let key = format!("{name}=\"");
+                let start = tag.find(&key).unwrap() + key.len();
+                tag[start..start + tag[start..].find('"').unwrap()].to_string()
+            };
+            let deps = value("dependencies")
+                .split_whitespace()
+                .map(|d| d.parse().unwrap())
+                .collect();
+            (value("valueReference").parse().unwrap(), deps)
+        })
+        .collect()
+}
+
+#[test]
+fn variable_dependencies_are_those_of_the_model_structure() {
+    let i = Instance::running("deps", PLAIN, &[]);
+    let declared = declared_dependencies();
+    assert_eq!(declared.len(), md3().vrs_of("output").len());
+    let mut linked = 0;
+    for (vr, deps) in declared {
+        let mut n = usize::MAX;
+        assert_eq!(unsafe { (i.f.number_of_dependencies)(i.c, vr, &mut n) }, OK);
+        assert_eq!(n, deps.len(), "output {vr}");
+        let (mut element, mut independents) = (vec![9; n], vec![0u32; n]);
+        let (mut element_in, mut kinds) = (vec![9; n], vec![0; n]);
+        let s = unsafe {
+            (i.f.dependencies)(
+                i.c,
+                vr,
+                element.as_mut_ptr(),
+                independents.as_mut_ptr(),
+                element_in.as_mut_ptr(),
+                kinds.as_mut_ptr(),
+                n,
+            )
+        };
+        assert_eq!(s, OK);
+        assert_eq!(independents, deps, "output {vr}");
+        // scalars (element index 0), linear with fixed factors (fmi3Fixed = 2)
+        assert!(element.iter().chain(&element_in).all(|&e| e == 0));
+        assert!(kinds.iter().all(|&k| k == 2));
+        linked += n;
+    }
+    assert!(linked > 0, "some output feeds through");
+    // a wrong count is refused
+    let vr = md3().vr("a_cab");
+    let mut none = [0usize; 1];
+    let s = unsafe {
+        (i.f.dependencies)(
+            i.c,
+            vr,
+            none.as_mut_ptr(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            0,
+        )
+    };
+    assert_eq!(s, ERROR);
+    assert!(i.logged(&["nDependencies = 0"]));
+}
