@@ -154,6 +154,7 @@ functions! {
     adjoint: "fmi3GetAdjointDerivative" => fn(Instance3, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> c_int;
     do_step: "fmi3DoStep" => fn(Instance3, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int;
     set_time: "fmi3SetTime" => fn(Instance3, f64) -> c_int;
+    output_derivatives: "fmi3GetOutputDerivatives" => fn(Instance3, *const u32, usize, *const i32, *mut f64, usize) -> c_int;
     number_of_dependencies: "fmi3GetNumberOfVariableDependencies" => fn(Instance3, u32, *mut usize) -> c_int;
     dependencies: "fmi3GetVariableDependencies" => fn(Instance3, u32, *mut usize, *mut u32, *mut usize, *mut c_int, usize) -> c_int;
 }

@@ -316,3 +316,55 @@ fn a_call_from_the_intermediate_update_callback_is_refused_and_logged() {
     assert_eq!(i.get(&[0]).unwrap(), vec![H]);
     i.step_ok(H, H);
 }
+
+#[test]
+fn output_derivatives_are_the_fmi2_fmu_s() {
+    // the engine and motor tones, no road (output derivatives need a smooth input)
+    let p = [("engine_excitation", 1.0), ("motor_excitation", 1.0)];
+    let three = Instance::running("dy", PLAIN, &p);
+    let two = fmi::Instance::new(fmi::library(), fmi::model_description(), "dy2");
+    two.initialize(0.0, None, &p);
+    for k in 0..7 {
+        three.step_ok(k as f64 * H, H);
+        two.step_ok(k as f64 * H, H);
+    }
+    let y = outputs();
+    for order in [1, 2] {
+        let orders = vec![order; y.len()];
+        let mut got = vec![f64::NAN; y.len()];
+        let s = unsafe {
+            (three.f.output_derivatives)(
+                three.c,
+                y.as_ptr(),
+                y.len(),
+                orders.as_ptr(),
+                got.as_mut_ptr(),
+                got.len(),
+            )
+        };
+        assert_eq!(s, OK, "{:?}", three.messages());
+        let mut want = vec![f64::NAN; y.len()];
+        let s = unsafe {
+            (two.lib.f.get_real_output_derivatives)(
+                two.c,
+                y.as_ptr(),
+                y.len(),
+                orders.as_ptr(),
+                want.as_mut_ptr(),
+            )
+        };
+        assert_eq!(s, OK);
+        assert!(
+            relative(&got, &want) <= SAME_RUN,
+            "order {order}: {}",
+            relative(&got, &want)
+        );
+        assert!(want.iter().any(|v| *v != 0.0));
+    }
+    // order 3 is past maxOutputDerivativeOrder
+    let mut out = [0.0];
+    let s =
+        unsafe { (three.f.output_derivatives)(three.c, y.as_ptr(), 1, &3, out.as_mut_ptr(), 1) };
+    assert_eq!(s, ERROR);
+    assert!(three.logged(&["orders 1 to 2"]));
+}
