@@ -7,6 +7,7 @@
 //! - [`vehicle`]: points and elements, assembled into M, K, C, Kt, Ct, Ad, Ae.
 //! - [`state_space`]: `ẋ = A x + B u`, the inputs and the output table.
 //! - [`exact`]: exact discretisation by the matrix exponential.
+//! - [`contact`]: unilateral tyres (a tyre that leaves the road exerts no force).
 //! - [`response`]: modes, frequency response, spectral-method PSD.
 //! - [`road`]: the ISO 8608 random road and the blocks.
 //! - [`lift_off`]: where the linear tyres would pull on the road.
@@ -14,6 +15,7 @@
 //! - [`analysis`]: RMS, Welch PSD, peaks, ISO 2631-1 weighting.
 
 pub mod analysis;
+pub mod contact;
 pub mod exact;
 pub mod lift_off;
 pub mod parameters;

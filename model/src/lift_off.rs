@@ -49,13 +49,25 @@ impl LiftOffTally {
     /// Counts the next sample's total tyre loads, N (wheels 1..6).
     #[inline]
     pub fn push(&mut self, total_loads: &[f64]) {
+        self.push_with(total_loads, |_, load| load < 0.0);
+    }
+
+    /// Counts the next sample's total tyre loads, N, with the wheels off the road given
+    /// (`off[i]`): with unilateral tyres a wheel in flight has a total load of 0, not below.
+    #[inline]
+    pub fn push_flagged(&mut self, total_loads: &[f64], off: &[bool; WHEEL_COUNT]) {
+        self.push_with(total_loads, |i, _| off[i]);
+    }
+
+    #[inline]
+    fn push_with(&mut self, total_loads: &[f64], lifted: impl Fn(usize, f64) -> bool) {
         let k = self.samples;
         let mut any = false;
         for (i, &load) in total_loads.iter().take(WHEEL_COUNT).enumerate() {
             if load < self.min_load[i] {
                 self.min_load[i] = load;
             }
-            if load < 0.0 {
+            if lifted(i, load) {
                 any = true;
                 self.below[i] += 1;
                 if self.first[i].is_none() {

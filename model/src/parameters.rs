@@ -38,6 +38,7 @@
 //! | `road_grade`, `road_seed`, flags | their codes | |
 //! | `gravity` | 0 ..= 100 m/s² | 0 leaves every static load 0; 100 is ten times the Earth's |
 //! | `tyre_contact_length` | 0 ..= 5 m | agricultural tyres: 0.3–0.5 m |
+//! | `tyre_contact` | 0 (linear) or 1 (unilateral) | see [`crate::contact`] |
 
 use std::fmt;
 
@@ -72,6 +73,8 @@ pub enum Rule {
     Flag,
     /// a whole number in 0 ..= 8
     Grade,
+    /// 0 (linear) or 1 (unilateral): `tyre_contact`
+    TyreContact,
 }
 
 /// The largest road seed: the FMI `Integer` type is a 32-bit signed integer.
@@ -252,6 +255,7 @@ parameters! {
     // Validity options (beyond the paper), appended after the coupling port.
     gravity: Real, "m/s2", None, 9.81, [0.0, 100.0], NonNegative, "gravitational acceleration g of the static tyre loads F_static_1..6 (K Y_s = -g M r)";
     tyre_contact_length: Real, M, None, 0.0, [0.0, 5.0], NonNegative, "tyre contact-patch length l: each tyre sees the built-in road and blocks averaged over [s - l/2, s + l/2] (0: point contact)";
+    tyre_contact: Integer, "", None, 0.0, [0.0, 1.0], TyreContact, "tyre contact: 0 = linear (the paper's: a tyre may pull on the road), 1 = unilateral (a tyre carries load only while its deflection and its load are positive)";
 }
 
 /// Road grade names in the order of their code (index = `road_grade` value).
@@ -301,6 +305,7 @@ fn check_rule(info: &ParameterInfo, v: f64) -> Result<(), ParameterError> {
             fail("must be a whole number in 0 ..= 2147483647")
         }
         Rule::Flag if v != 0.0 && v != 1.0 => fail("must be 0 (false) or 1 (true)"),
+        Rule::TyreContact if v != 0.0 && v != 1.0 => fail("must be 0 (linear) or 1 (unilateral)"),
         Rule::Grade if grade_name(v).is_none() => {
             fail("must be a grade code 0 (none), 1 (A) ... 8 (H)")
         }

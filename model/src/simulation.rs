@@ -132,18 +132,18 @@ pub enum StepError {
 /// The built-in sources at one time: the generator states of the tones that are on (the
 /// others 0: their input columns are 0) and the road under each wheel.
 #[derive(Debug, Clone, Copy)]
-struct SourcesAt {
+pub(crate) struct SourcesAt {
     /// time since the start, s (NaN: nothing held)
-    time: f64,
-    harmonics: Harmonics,
+    pub(crate) time: f64,
+    pub(crate) harmonics: Harmonics,
     /// road displacement under each wheel, m
-    road: [f64; WHEEL_COUNT],
+    pub(crate) road: [f64; WHEEL_COUNT],
     /// road vertical velocity under each wheel, m/s
-    road_velocity: [f64; WHEEL_COUNT],
+    pub(crate) road_velocity: [f64; WHEEL_COUNT],
 }
 
 impl SourcesAt {
-    const NONE: SourcesAt = SourcesAt {
+    pub(crate) const NONE: SourcesAt = SourcesAt {
         time: f64::NAN,
         harmonics: Harmonics::new(0.0, 0.0, 0.0, 0.0),
         road: [0.0; WHEEL_COUNT],
@@ -151,7 +151,7 @@ impl SourcesAt {
     };
 
     /// The road as inputs (0 but at the road's places).
-    fn road_inputs(&self) -> Input {
+    pub(crate) fn road_inputs(&self) -> Input {
         let mut u = Input::zeros();
         for i in 0..WHEEL_COUNT {
             u[ROAD_DISPLACEMENT + i] = self.road[i];
@@ -340,7 +340,7 @@ impl Simulator {
 /// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs` (the
 /// tones `exact::sin_cos(ω t)` of those on, the road `Road::wheel_inputs(t)`).
 #[inline]
-fn fill_sources(model: &Model, tones_on: [bool; 2], t: f64, at: &mut SourcesAt) {
+pub(crate) fn fill_sources(model: &Model, tones_on: [bool; 2], t: f64, at: &mut SourcesAt) {
     let sources = &model.sources;
     at.time = t;
     if tones_on[0] {
@@ -358,7 +358,7 @@ fn fill_sources(model: &Model, tones_on: [bool; 2], t: f64, at: &mut SourcesAt) 
 /// its exponent bits are all ones, and then adding one to the exponent carries into the sign
 /// bit.
 #[inline]
-fn all_finite(values: &[f64]) -> bool {
+pub(crate) fn all_finite(values: &[f64]) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     let carries = values
         .iter()
@@ -483,6 +483,16 @@ pub fn run_observed(
     lift_off_from: Option<usize>,
     mut progress: impl FnMut(f64) -> bool,
 ) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
+    if crate::contact::is_unilateral(model.parameters()) {
+        return crate::contact::run_observed(
+            model,
+            duration_s,
+            sample_rate_hz,
+            channels,
+            lift_off_from,
+            progress,
+        );
+    }
     let samples = (duration_s * sample_rate_hz).round() as usize;
     let h = 1.0 / sample_rate_hz;
     let recorded = channels.len();

@@ -1,0 +1,802 @@
+//! Unilateral tyre contact (`tyre_contact = 1`, `docs/model.md`, "Validity"): a tyre carries
+//! load only while its deflection and its load are both positive, so it never pulls on the
+//! road.
+//!
+//! # The model
+//!
+//! Tyre i's deflection is `δ_i = F_static_i / K(6+i) + q_i - a_i·Y` (Y is measured from static
+//! equilibrium, so at rest `δ_i` is the static deflection) and its would-be load
+//! `F_i = K(6+i) δ_i + C(6+i) δ̇_i` (the linear model's total load `F_tyre_total_i`). The tyre
+//! is on the road while `δ_i > 0` and `F_i > 0`; off it, it exerts no force, so its dynamic
+//! force is `-F_static_i`: gravity acts on the wheel unopposed by the road.
+//!
+//! A contact configuration (a mask of the wheels on the road) is a linear system: the linear
+//! model without the stiffness and damping of the tyres that are off (in `K`, `C`, `Kt`, `Ct`)
+//! and with a constant force `-F_static_i` at each such wheel's centre, which is exactly what
+//! the motor-force input `F_motor_i` applies there, so it is added to that input. Each
+//! configuration is integrated exactly as the linear model is ([`Discretisation`], built
+//! lazily per configuration and sub-step length, at most [`CONFIGURATION_COUNT`]
+//! configurations and [`STEP_TABLES_PER_CONFIGURATION`] sub-step lengths each).
+//!
+//! # Switches
+//!
+//! The step is cut into the linear stepper's sub-steps (the same road hold, so that where no
+//! tyre leaves the road the result is the linear model's, bit for bit when a sub-step is not
+//! longer than the detection length below). Each sub-step of length `dt` is walked in aligned
+//! dyadic pieces `dt / 2^k`, no longer than the detection length [`DETECTION_PHASE`]` / ω_max`
+//! (ω_max the largest of the model's eigenvalue magnitudes and the tones' frequencies, rad/s).
+//! After a piece, each wheel's contact is tested at its end, and a brief excursion inside it
+//! is looked for on the cubic Hermite interpolants of `δ_i` and `F_i` (their values and exact
+//! rates at both ends): with `ω_max h ≤ 0.5` the cubic follows the exact signal to about
+//! `(ω_max h)^4 / 384 ≈ 2e-4` of its amplitude, so only a grazing contact shallower than that
+//! can go unseen. A piece with a switch is bisected on the same dyadic grid, each half
+//! propagated exactly from the left end of the bracket, down to pieces of
+//! `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`]: the switch time is located to within that
+//! tolerance (the state there is the exact solution of the old configuration at the bracket's
+//! right end, then the new configuration runs from it). The piece grid is fixed by `dt`, not
+//! by where switches fall, so a switch costs about `2K` extra exact steps.
+
+use crate::exact::{sin_cos, Discretisation, HarmonicSources, Harmonics, STEP_MATCH_RELATIVE};
+use crate::lift_off::LiftOffTally;
+use crate::parameters::Parameters;
+use crate::simulation::{
+    all_finite, fill_sources, Model, OutputRows, SourcesAt, StepError, TimeSeries, MAX_STEP,
+    PROGRESS_EVERY_SUBSTEPS,
+};
+use crate::state_space::{
+    Input, InputMatrix, State, StateMatrix, StateSpace, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
+    ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT, TYRE_LOAD_OUTPUT, TYRE_TOTAL_OUTPUT,
+};
+use crate::vehicle::{DOF_COUNT, WHEEL_COUNT};
+use std::sync::Arc;
+
+/// A switch time is located to within this, s (the finest dyadic piece of a sub-step is not
+/// longer).
+pub const SWITCH_TIME_TOLERANCE: f64 = 1e-9;
+/// Detection pieces are at most `DETECTION_PHASE / ω_max` long (see the module's text).
+pub const DETECTION_PHASE: f64 = 0.5;
+/// Switches located per sub-step at most; past it (a contact chattering faster than the
+/// tolerance resolves) the configuration follows the contact at the pieces' ends.
+pub const MAX_SWITCHES_PER_SUBSTEP: usize = 64;
+/// Contact configurations: every mask of six wheels.
+pub const CONFIGURATION_COUNT: usize = 1 << WHEEL_COUNT;
+/// Sub-step lengths whose dyadic tables a configuration keeps (the oldest is dropped).
+pub const STEP_TABLES_PER_CONFIGURATION: usize = 4;
+
+/// Which wheels are on the road: bit i for wheel i + 1.
+pub type ContactMask = u8;
+/// Every wheel on the road.
+pub const ALL_ON: ContactMask = (1 << WHEEL_COUNT) - 1;
+
+/// Whether a parameter set asks for unilateral contact.
+pub fn is_unilateral(p: &Parameters) -> bool {
+    p.tyre_contact != 0.0
+}
+
+/// The dyadic pieces `dt / 2^k` of one sub-step length, built when first needed.
+#[derive(Debug, Clone)]
+struct LevelTable {
+    dt: f64,
+    levels: Vec<Option<Arc<Discretisation>>>,
+}
+
+/// One contact configuration's linear system.
+#[derive(Debug, Clone)]
+struct Configuration {
+    a: StateMatrix,
+    b: InputMatrix,
+    /// wheel i's centre acceleration `a_i·Ÿ = acc_x[i]·x + acc_u[i]·u`
+    acc_x: [[f64; STATE_COUNT]; WHEEL_COUNT],
+    acc_u: [[f64; INPUT_COUNT]; WHEEL_COUNT],
+    tables: Vec<LevelTable>,
+}
+
+impl Configuration {
+    fn new(space: &StateSpace, mask: ContactMask) -> Self {
+        let (mut a, mut b) = (space.a, space.b);
+        if mask != ALL_ON {
+            let v = &space.vehicle;
+            let p = &v.parameters;
+            let (mut k, mut c) = (v.stiffness, v.damping);
+            for i in (0..WHEEL_COUNT).filter(|i| mask & (1 << i) == 0) {
+                let row = v.wheel_rows.column(i);
+                let aa = row * row.transpose();
+                k -= aa * p.tyre_stiffness(i + 1);
+                c -= aa * p.tyre_damping(i + 1);
+                for r in 0..STATE_COUNT {
+                    b[(r, ROAD_DISPLACEMENT + i)] = 0.0;
+                    b[(r, ROAD_VELOCITY + i)] = 0.0;
+                }
+            }
+            let n = DOF_COUNT;
+            a.fixed_view_mut::<DOF_COUNT, DOF_COUNT>(n, 0)
+                .copy_from(&(-space.mass_inverse * k));
+            a.fixed_view_mut::<DOF_COUNT, DOF_COUNT>(n, n)
+                .copy_from(&(-space.mass_inverse * c));
+        }
+        let rows = &space.vehicle.wheel_rows;
+        let acc_x = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * a[(DOF_COUNT + r, j)])
+            })
+        });
+        let acc_u = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * b[(DOF_COUNT + r, j)])
+            })
+        });
+        Configuration {
+            a,
+            b,
+            acc_x,
+            acc_u,
+            tables: Vec::new(),
+        }
+    }
+
+    /// The exact step of length `dt / 2^level` (tables per `dt` kept in use order).
+    fn level(&mut self, sources: &HarmonicSources, dt: f64, level: usize) -> &Discretisation {
+        let pos = self
+            .tables
+            .iter()
+            .position(|t| (t.dt - dt).abs() <= STEP_MATCH_RELATIVE * dt);
+        let pos = match pos {
+            Some(p) => p,
+            None => {
+                if self.tables.len() == STEP_TABLES_PER_CONFIGURATION {
+                    self.tables.remove(0);
+                }
+                self.tables.push(LevelTable {
+                    dt,
+                    levels: vec![None; finest_level(dt) + 1],
+                });
+                self.tables.len() - 1
+            }
+        };
+        let (a, b) = (&self.a, &self.b);
+        let table = &mut self.tables[pos];
+        let dt = table.dt;
+        table.levels[level].get_or_insert_with(|| {
+            Arc::new(Discretisation::new(
+                a,
+                b,
+                sources,
+                dt / (1u64 << level) as f64,
+            ))
+        })
+    }
+}
+
+/// The level K of the finest piece `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`].
+fn finest_level(dt: f64) -> usize {
+    ((dt / SWITCH_TIME_TOLERANCE).log2().ceil().max(0.0) as usize).min(62)
+}
+
+/// Each wheel's deflection, would-be load and their rates at one time.
+#[derive(Debug, Clone, Copy)]
+struct Wheels {
+    /// m
+    delta: [f64; WHEEL_COUNT],
+    /// m/s
+    delta_rate: [f64; WHEEL_COUNT],
+    /// N
+    load: [f64; WHEEL_COUNT],
+    /// N/s
+    load_rate: [f64; WHEEL_COUNT],
+}
+
+impl Wheels {
+    /// The wheels whose tyre is on the road: `δ_i > 0` and `F_i > 0`.
+    fn contact(&self) -> ContactMask {
+        (0..WHEEL_COUNT).fold(0, |m, i| {
+            if self.delta[i] > 0.0 && self.load[i] > 0.0 {
+                m | (1 << i)
+            } else {
+                m
+            }
+        })
+    }
+}
+
+/// Min and max over `[0, h]` of the cubic Hermite interpolant of values `p0`, `p1` and rates
+/// `m0`, `m1` at its ends.
+fn hermite_range(p0: f64, m0: f64, p1: f64, m1: f64, h: f64) -> (f64, f64) {
+    let (d0, d1) = (h * m0, h * m1);
+    let (mut lo, mut hi) = (p0.min(p1), p0.max(p1));
+    // H'(s) = a s² + b s + c
+    let a = 6.0 * p0 + 3.0 * d0 - 6.0 * p1 + 3.0 * d1;
+    let b = -6.0 * p0 - 4.0 * d0 + 6.0 * p1 - 2.0 * d1;
+    let c = d0;
+    let mut consider = |s: f64| {
+        if s > 0.0 && s < 1.0 {
+            let (s2, s3) = (s * s, s * s * s);
+            let v = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+                + (s3 - 2.0 * s2 + s) * d0
+                + (-2.0 * s3 + 3.0 * s2) * p1
+                + (s3 - s2) * d1;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    if a.abs() <= 1e-300 {
+        if b != 0.0 {
+            consider(-c / b);
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            consider((-b + r) / (2.0 * a));
+            consider((-b - r) / (2.0 * a));
+        }
+    }
+    (lo, hi)
+}
+
+/// Whether the contact may have changed in a piece of length `h` (from `wa` to `wb`, under
+/// the configuration `mask`): at its end, or inside it by the Hermite interpolants.
+fn switch_inside(mask: ContactMask, wa: &Wheels, wb: &Wheels, h: f64) -> bool {
+    if wb.contact() != mask {
+        return true;
+    }
+    (0..WHEEL_COUNT).any(|i| {
+        let delta = hermite_range(
+            wa.delta[i],
+            wa.delta_rate[i],
+            wb.delta[i],
+            wb.delta_rate[i],
+            h,
+        );
+        let load = hermite_range(wa.load[i], wa.load_rate[i], wb.load[i], wb.load_rate[i], h);
+        if mask & (1 << i) != 0 {
+            delta.0 <= 0.0 || load.0 <= 0.0
+        } else {
+            delta.1 > 0.0 && load.1 > 0.0
+        }
+    })
+}
+
+/// The constants of the contact test.
+#[derive(Debug, Clone)]
+struct Tyres {
+    /// wheel centres' rows
+    rows: [[f64; DOF_COUNT]; WHEEL_COUNT],
+    /// static deflection `F_static_i / K(6+i)`, m
+    static_deflection: [f64; WHEEL_COUNT],
+    stiffness: [f64; WHEEL_COUNT],
+    damping: [f64; WHEEL_COUNT],
+    /// `F_static_i`, N
+    static_load: [f64; WHEEL_COUNT],
+}
+
+impl Tyres {
+    fn new(space: &StateSpace) -> Self {
+        let v = &space.vehicle;
+        let p = &v.parameters;
+        let stiffness = std::array::from_fn(|i| p.tyre_stiffness(i + 1));
+        Tyres {
+            rows: std::array::from_fn(|i| std::array::from_fn(|r| v.wheel_rows[(r, i)])),
+            static_deflection: std::array::from_fn(|i| v.static_loads[i] / stiffness[i]),
+            stiffness,
+            damping: std::array::from_fn(|i| p.tyre_damping(i + 1)),
+            static_load: v.static_loads,
+        }
+    }
+
+    /// The wheels at state `x` with inputs `u` (flight forces included) changing at `du`,
+    /// under `configuration` (which sets the accelerations).
+    fn wheels(&self, configuration: &Configuration, x: &State, u: &[f64], du: &[f64]) -> Wheels {
+        let mut w = Wheels {
+            delta: [0.0; WHEEL_COUNT],
+            delta_rate: [0.0; WHEEL_COUNT],
+            load: [0.0; WHEEL_COUNT],
+            load_rate: [0.0; WHEEL_COUNT],
+        };
+        for i in 0..WHEEL_COUNT {
+            let row = &self.rows[i];
+            let (mut y, mut yd) = (0.0, 0.0);
+            for r in 0..DOF_COUNT {
+                y += row[r] * x[r];
+                yd += row[r] * x[DOF_COUNT + r];
+            }
+            let acc = dot(&configuration.acc_x[i], x.as_slice()) + dot(&configuration.acc_u[i], u);
+            let delta = self.static_deflection[i] + u[ROAD_DISPLACEMENT + i] - y;
+            let rate = u[ROAD_VELOCITY + i] - yd;
+            let second = du[ROAD_VELOCITY + i] - acc;
+            w.delta[i] = delta;
+            w.delta_rate[i] = rate;
+            w.load[i] = self.stiffness[i] * delta + self.damping[i] * rate;
+            w.load_rate[i] = self.stiffness[i] * rate + self.damping[i] * second;
+        }
+        w
+    }
+
+    /// Adds the flight forces `-F_static_i` of the wheels off the road to the motor inputs.
+    fn add_flight_forces(&self, mask: ContactMask, u: &mut [f64]) {
+        for i in (0..WHEEL_COUNT).filter(|i| mask & (1 << i) == 0) {
+            u[MOTOR_FORCE + i] -= self.static_load[i];
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |s, (a, b)| s + a * b)
+}
+
+/// A running simulation with unilateral tyres: the API of [`crate::Simulator`].
+#[derive(Debug, Clone)]
+pub struct ContactSimulator {
+    model: Arc<Model>,
+    state: State,
+    time: f64,
+    mask: ContactMask,
+    configurations: Vec<Option<Box<Configuration>>>,
+    tyres: Tyres,
+    tones_on: [bool; 2],
+    sources: [SourcesAt; 2],
+    current: usize,
+    substeps: (f64, usize),
+    /// longest detection piece, s
+    detection_length: f64,
+    /// switches located so far
+    switches: u64,
+    /// time of the last switch located, s
+    last_switch: Option<f64>,
+}
+
+impl ContactSimulator {
+    /// At rest in static equilibrium at time 0, every tyre with a positive static load on the
+    /// road.
+    pub fn new(model: Arc<Model>) -> Self {
+        let s = &model.sources.to_inputs;
+        let on = |j: usize| {
+            s.column(j)
+                .iter()
+                .chain(s.column(j + 1).iter())
+                .any(|v| *v != 0.0)
+        };
+        let tones_on = [on(0), on(2)];
+        let mut omega_max = model
+            .space
+            .a
+            .complex_eigenvalues()
+            .iter()
+            .fold(0.0f64, |m, l| m.max(l.norm()));
+        if tones_on[0] {
+            omega_max = omega_max.max(model.sources.engine_omega.abs());
+        }
+        if tones_on[1] {
+            omega_max = omega_max.max(model.sources.motor_omega.abs());
+        }
+        let tyres = Tyres::new(&model.space);
+        let mut sim = ContactSimulator {
+            tones_on,
+            tyres,
+            model,
+            state: State::zeros(),
+            time: 0.0,
+            mask: ALL_ON,
+            configurations: vec![None; CONFIGURATION_COUNT],
+            sources: [SourcesAt::NONE; 2],
+            current: 0,
+            substeps: (f64::NAN, 1),
+            detection_length: DETECTION_PHASE / omega_max.max(1e-300),
+            switches: 0,
+            last_switch: None,
+        };
+        sim.mask = sim.contact_now(&Input::zeros());
+        sim
+    }
+
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Time since the start, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The wheels on the road (bit i: wheel i + 1).
+    pub fn contact(&self) -> ContactMask {
+        self.mask
+    }
+
+    /// Switches located since the start.
+    pub fn switches(&self) -> u64 {
+        self.switches
+    }
+
+    /// Time of the last switch located, s (the right end of its final bracket).
+    pub fn last_switch_time(&self) -> Option<f64> {
+        self.last_switch
+    }
+
+    /// Longest detection piece, s.
+    pub fn detection_length(&self) -> f64 {
+        self.detection_length
+    }
+
+    /// Restores a state, time and contact configuration (rollback).
+    pub fn restore(&mut self, state: State, time: f64, contact: ContactMask) {
+        self.state = state;
+        self.time = time;
+        self.mask = contact & ALL_ON;
+    }
+
+    fn sources_now(&self) -> SourcesAt {
+        let mut at = self.sources[self.current];
+        if at.time != self.time {
+            fill_sources(&self.model, self.tones_on, self.time, &mut at);
+        }
+        at
+    }
+
+    fn inputs_now(&self, external: &Input) -> Input {
+        let at = self.sources_now();
+        external + (self.model.sources.to_inputs * at.harmonics + at.road_inputs())
+    }
+
+    /// The contact that the state now and the inputs `external` (plus the sources) give.
+    pub fn contact_now(&mut self, external: &Input) -> ContactMask {
+        let u = self.inputs_now(external);
+        let configuration = configuration(&mut self.configurations, &self.model.space, ALL_ON);
+        self.tyres
+            .wheels(
+                configuration,
+                &self.state,
+                u.as_slice(),
+                &[0.0; INPUT_COUNT],
+            )
+            .contact()
+    }
+
+    /// Advances by `h` with external inputs `external + τ slope` (as [`crate::Simulator::step`]).
+    pub fn step(&mut self, h: f64, external: &Input, slope: &Input) -> Result<(), StepError> {
+        if !(h > 0.0 && h <= MAX_STEP) {
+            return Err(StepError::BadStep(h));
+        }
+        if !all_finite(external.as_slice()) || !all_finite(slope.as_slice()) {
+            for (index, &value) in external.iter().chain(slope.iter()).enumerate() {
+                if !value.is_finite() {
+                    return Err(StepError::BadInput {
+                        index: index % external.len(),
+                        value,
+                    });
+                }
+            }
+        }
+        let n = if h == self.substeps.0 {
+            self.substeps.1
+        } else {
+            let n = self.model.substeps(h);
+            self.substeps = (h, n);
+            n
+        };
+        let dt = h / n as f64;
+        let per_dt = 1.0 / dt;
+        let start = self.time;
+        if self.sources[self.current].time != start {
+            fill_sources(
+                &self.model,
+                self.tones_on,
+                start,
+                &mut self.sources[self.current],
+            );
+        }
+        for k in 0..n {
+            let ta = start + k as f64 * dt;
+            let tb = start + (k + 1) as f64 * dt;
+            let (a, b) = (self.current, 1 - self.current);
+            fill_sources(&self.model, self.tones_on, tb, &mut self.sources[b]);
+            let (at, next) = (&self.sources[a], &self.sources[b]);
+            // The inputs as the linear stepper holds them.
+            let tau = ta - start;
+            let mut u0 = [0.0; INPUT_COUNT];
+            let mut du = [0.0; INPUT_COUNT];
+            for i in 0..INPUT_COUNT {
+                u0[i] = external[i] + slope[i] * tau;
+                du[i] = slope[i];
+            }
+            if self.model.road.is_some() {
+                for i in 0..WHEEL_COUNT {
+                    let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
+                    u0[d] += at.road[i];
+                    u0[v] += at.road_velocity[i];
+                    du[d] += (next.road[i] - at.road[i]) * per_dt;
+                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
+                }
+            }
+            let harmonics = at.harmonics;
+            self.advance_substep(ta, dt, &harmonics, &u0, &du);
+            self.current = b;
+        }
+        self.time = start + h;
+        Ok(())
+    }
+
+    /// The generator states at time `t` of the tones that are on.
+    fn harmonics_at(&self, t: f64) -> Harmonics {
+        let mut w = Harmonics::zeros();
+        let s = &self.model.sources;
+        if self.tones_on[0] {
+            (w[0], w[1]) = sin_cos(s.engine_omega * t);
+        }
+        if self.tones_on[1] {
+            (w[2], w[3]) = sin_cos(s.motor_omega * t);
+        }
+        w
+    }
+
+    /// The inputs at `tau` into the sub-step under configuration `mask`.
+    fn inputs_at(
+        &self,
+        mask: ContactMask,
+        u0: &[f64; INPUT_COUNT],
+        du: &[f64; INPUT_COUNT],
+        tau: f64,
+    ) -> [f64; INPUT_COUNT] {
+        let mut u = *u0;
+        if tau != 0.0 {
+            for (u, d) in u.iter_mut().zip(du) {
+                *u += d * tau;
+            }
+        }
+        self.tyres.add_flight_forces(mask, &mut u);
+        u
+    }
+
+    /// The exact state `pieces` finest units after position `from` (units of `dt / 2^K`) of
+    /// the sub-step starting at `ta`, from `x` there, under configuration `mask`.
+    #[allow(clippy::too_many_arguments)]
+    fn propagate(
+        &mut self,
+        mask: ContactMask,
+        x: &State,
+        ta: f64,
+        dt: f64,
+        unit: f64,
+        from: u64,
+        level: usize,
+        harmonics_a: &Harmonics,
+        u0: &[f64; INPUT_COUNT],
+        du: &[f64; INPUT_COUNT],
+    ) -> State {
+        let tau = from as f64 * unit;
+        let u = self.inputs_at(mask, u0, du, tau);
+        let w = if from == 0 {
+            *harmonics_a
+        } else {
+            self.harmonics_at(ta + tau)
+        };
+        let configuration = configuration(&mut self.configurations, &self.model.space, mask);
+        let d = configuration.level(&self.model.sources, dt, level);
+        let mut next = *x;
+        d.step_fused_in_place(&mut next, &w, &u, du);
+        next
+    }
+
+    fn wheels_at(
+        &mut self,
+        mask: ContactMask,
+        x: &State,
+        u0: &[f64; INPUT_COUNT],
+        du: &[f64; INPUT_COUNT],
+        tau: f64,
+    ) -> Wheels {
+        let u = self.inputs_at(mask, u0, du, tau);
+        let configuration = configuration(&mut self.configurations, &self.model.space, mask);
+        self.tyres.wheels(configuration, x, &u, du)
+    }
+
+    /// One sub-step `[ta, ta + dt]` with inputs `u0 + τ du`, switches located inside it.
+    fn advance_substep(
+        &mut self,
+        ta: f64,
+        dt: f64,
+        harmonics_a: &Harmonics,
+        u0: &[f64; INPUT_COUNT],
+        du: &[f64; INPUT_COUNT],
+    ) {
+        let finest = finest_level(dt);
+        let mut coarsest = 0;
+        while coarsest < finest && dt / (1u64 << coarsest) as f64 > self.detection_length {
+            coarsest += 1;
+        }
+        let total: u64 = 1 << finest;
+        let unit = dt / total as f64;
+        let mut mask = self.mask;
+        let mut x = self.state;
+        let mut wa = self.wheels_at(mask, &x, u0, du, 0.0);
+        let mut located = 0;
+        let mut pos: u64 = 0;
+        while pos < total {
+            // The largest aligned piece at `pos` no longer than the detection length.
+            let aligned = if pos == 0 {
+                0
+            } else {
+                finest - (pos.trailing_zeros() as usize).min(finest)
+            };
+            let level = aligned.max(coarsest);
+            let len: u64 = 1 << (finest - level);
+            let xb = self.propagate(mask, &x, ta, dt, unit, pos, level, harmonics_a, u0, du);
+            let wb = self.wheels_at(mask, &xb, u0, du, (pos + len) as f64 * unit);
+            if located >= MAX_SWITCHES_PER_SUBSTEP
+                || !switch_inside(mask, &wa, &wb, len as f64 * unit)
+            {
+                if wb.contact() != mask {
+                    // Past the switch budget: follow the contact at the pieces' ends.
+                    mask = wb.contact();
+                    wa = self.wheels_at(mask, &xb, u0, du, (pos + len) as f64 * unit);
+                } else {
+                    wa = wb;
+                }
+                x = xb;
+                pos += len;
+                continue;
+            }
+            // Bisect: the bracket [lo, lo + 2^(finest - l)], its right end's state kept.
+            let (mut lo, mut x_lo, mut w_lo) = (pos, x, wa);
+            let (mut x_hi, mut w_hi) = (xb, wb);
+            for l in level + 1..=finest {
+                let half: u64 = 1 << (finest - l);
+                let x_mid = self.propagate(mask, &x_lo, ta, dt, unit, lo, l, harmonics_a, u0, du);
+                let w_mid = self.wheels_at(mask, &x_mid, u0, du, (lo + half) as f64 * unit);
+                if switch_inside(mask, &w_lo, &w_mid, half as f64 * unit) {
+                    (x_hi, w_hi) = (x_mid, w_mid);
+                } else {
+                    (lo, x_lo, w_lo) = (lo + half, x_mid, w_mid);
+                }
+            }
+            pos = lo + 1;
+            x = x_hi;
+            let contact = w_hi.contact();
+            if contact != mask {
+                located += 1;
+                self.switches += 1;
+                self.last_switch = Some(ta + pos as f64 * unit);
+                mask = contact;
+                wa = self.wheels_at(mask, &x, u0, du, pos as f64 * unit);
+            } else {
+                wa = w_hi;
+            }
+        }
+        self.state = x;
+        self.mask = mask;
+    }
+
+    /// The inputs the outputs see: the inputs now with, at each wheel off the road, the force
+    /// that cancels its tyre's linear load (so that its total load is 0).
+    fn effective_inputs(&mut self, external: &Input) -> Input {
+        let mut u = self.inputs_now(external);
+        if self.mask != ALL_ON {
+            let configuration = configuration(&mut self.configurations, &self.model.space, ALL_ON);
+            let w = self.tyres.wheels(
+                configuration,
+                &self.state,
+                u.as_slice(),
+                &[0.0; INPUT_COUNT],
+            );
+            for i in (0..WHEEL_COUNT).filter(|i| self.mask & (1 << i) == 0) {
+                u[MOTOR_FORCE + i] -= w.load[i];
+            }
+        }
+        u
+    }
+
+    /// All outputs now (as [`crate::Simulator::outputs_into`]), with the tyres off the road
+    /// carrying nothing: `F_tyre_i = -F_static_i`, `F_tyre_total_i = 0`.
+    pub fn outputs_into(&mut self, external: &Input, y: &mut [f64]) {
+        let u = self.effective_inputs(external);
+        self.model.space.outputs_into(&self.state, &u, y);
+        for i in (0..WHEEL_COUNT).filter(|i| self.mask & (1 << i) == 0) {
+            y[TYRE_LOAD_OUTPUT + i] = -self.tyres.static_load[i];
+            y[TYRE_TOTAL_OUTPUT + i] = 0.0;
+        }
+    }
+
+    /// All outputs now.
+    pub fn outputs(&mut self, external: &Input) -> Vec<f64> {
+        let mut y = vec![0.0; OUTPUT_COUNT];
+        self.outputs_into(external, &mut y);
+        y
+    }
+
+    /// The outputs of `rows` now (as [`crate::Simulator::selected_outputs_into`]).
+    pub fn selected_outputs_into(&mut self, external: &Input, rows: &OutputRows, y: &mut [f64]) {
+        let u = self.effective_inputs(external);
+        rows.evaluate_into(&self.state, &u, y);
+        if self.mask != ALL_ON {
+            for (y, &c) in y.iter_mut().zip(rows.channels()) {
+                let wheel = match c {
+                    _ if (TYRE_LOAD_OUTPUT..TYRE_LOAD_OUTPUT + WHEEL_COUNT).contains(&c) => {
+                        Some((c - TYRE_LOAD_OUTPUT, false))
+                    }
+                    _ if c >= TYRE_TOTAL_OUTPUT => Some((c - TYRE_TOTAL_OUTPUT, true)),
+                    _ => None,
+                };
+                if let Some((i, total)) = wheel.filter(|(i, _)| self.mask & (1 << i) == 0) {
+                    *y = if total {
+                        0.0
+                    } else {
+                        -self.tyres.static_load[i]
+                    };
+                }
+            }
+        }
+    }
+}
+
+fn configuration<'a>(
+    configurations: &'a mut [Option<Box<Configuration>>],
+    space: &StateSpace,
+    mask: ContactMask,
+) -> &'a mut Configuration {
+    configurations[mask as usize].get_or_insert_with(|| Box::new(Configuration::new(space, mask)))
+}
+
+/// [`crate::simulation::run_observed`] with unilateral tyres: the lift-off tally counts the
+/// samples at which a wheel is off the road (its total load is then 0, never below).
+pub fn run_observed(
+    model: Arc<Model>,
+    duration_s: f64,
+    sample_rate_hz: f64,
+    channels: &[usize],
+    lift_off_from: Option<usize>,
+    mut progress: impl FnMut(f64) -> bool,
+) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
+    let samples = (duration_s * sample_rate_hz).round() as usize;
+    let h = 1.0 / sample_rate_hz;
+    let recorded = channels.len();
+    let mut rows_of = channels.to_vec();
+    if lift_off_from.is_some() {
+        rows_of.extend((0..WHEEL_COUNT).map(|i| TYRE_TOTAL_OUTPUT + i));
+    }
+    let rows = OutputRows::new(&model.space, &rows_of);
+    let mut tally = lift_off_from.map(|_| LiftOffTally::default());
+    let tally_from = lift_off_from.unwrap_or(usize::MAX);
+    let mut sim = ContactSimulator::new(model);
+    let zero = Input::zeros();
+    let mut values: Vec<Vec<f64>> = channels
+        .iter()
+        .map(|_| Vec::with_capacity(samples + 1))
+        .collect();
+    let mut y = vec![0.0; rows_of.len()];
+    let substeps = sim.model().substeps(h).max(1);
+    let report_every = (samples / 100)
+        .min(PROGRESS_EVERY_SUBSTEPS / substeps)
+        .max(1);
+    for k in 0..=samples {
+        if k > 0 {
+            let h_k = k as f64 * h - sim.time();
+            sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
+        }
+        sim.selected_outputs_into(&zero, &rows, &mut y);
+        for (history, &v) in values.iter_mut().zip(&y[..recorded]) {
+            history.push(v);
+        }
+        if let Some(tally) = tally.as_mut().filter(|_| k >= tally_from) {
+            let off: [bool; WHEEL_COUNT] = std::array::from_fn(|i| sim.contact() & (1 << i) == 0);
+            tally.push_flagged(&y[recorded..], &off);
+        }
+        if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
+            return Ok(None);
+        }
+    }
+    if let Some(tally) = tally.as_mut() {
+        tally.finish();
+    }
+    Ok(Some((
+        TimeSeries {
+            sample_rate_hz,
+            channels: channels.to_vec(),
+            values,
+        },
+        tally,
+    )))
+}
