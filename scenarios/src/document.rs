@@ -44,6 +44,32 @@ pub enum Method {
     Spectral,
 }
 
+/// How a tyre meets the road (`docs/model.md`, "Validity").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TyreContact {
+    /// The paper's linear tyre: it may pull on the road (lift-off is reported, not modelled).
+    #[default]
+    Linear,
+    /// A tyre carries load only while its deflection and its load are positive; switches are
+    /// located inside the step. Time method only (the spectral method is linear).
+    Unilateral,
+}
+
+impl TyreContact {
+    /// The model parameter `tyre_contact`'s code: linear = 0, unilateral = 1.
+    pub fn code(self) -> f64 {
+        match self {
+            TyreContact::Linear => 0.0,
+            TyreContact::Unilateral => 1.0,
+        }
+    }
+
+    pub fn is_linear(&self) -> bool {
+        *self == TyreContact::Linear
+    }
+}
+
 /// Road grade (ISO 8608 / GB 7031): `none` (a flat road), or `A` (smoothest) … `H`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 pub enum Grade {
@@ -291,6 +317,11 @@ pub struct Scenario {
     pub description: Option<String>,
     #[serde(default)]
     pub method: Method,
+    /// `linear` (the paper's, default) or `unilateral` (a tyre never pulls on the road; time
+    /// method only). Left out of the scenario as run when linear, so that every earlier
+    /// result reads the same.
+    #[serde(default, skip_serializing_if = "TyreContact::is_linear")]
+    pub tyre_contact: TyreContact,
     /// Vehicle speed, km/h.
     #[serde(default = "defaults::speed_kmh")]
     #[schemars(range(max = MAX_SPEED_KMH), extend("exclusiveMinimum" = 0))]
@@ -395,6 +426,9 @@ impl Scenario {
         }
         if let Some(edge) = self.block_edge {
             v.push(("block_edge", edge));
+        }
+        if !self.tyre_contact.is_linear() {
+            v.push(("tyre_contact", self.tyre_contact.code()));
         }
         for (name, value) in &self.parameters {
             v.push((name.as_str(), *value));

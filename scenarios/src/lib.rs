@@ -28,7 +28,7 @@ mod validate;
 
 pub use document::{
     Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFormat,
-    TimeSeriesRequest,
+    TimeSeriesRequest, TyreContact,
 };
 pub use error::{parse_json, FieldError, RunError};
 pub use request::{

@@ -66,7 +66,8 @@ pub struct LiftOff {
 pub struct WheelLiftOff {
     /// Static load `F_static_i`, N (positive in compression).
     pub static_load_n: f64,
-    /// Share of the analysed samples with the total load below zero, 0 … 1.
+    /// Share of the analysed samples with the total load below zero (with `tyre_contact`
+    /// unilateral: with the wheel off the road, its load then 0), 0 … 1.
     pub share: f64,
     /// Time from rest of the first of them, s (null when none).
     pub first_s: Option<f64>,

@@ -23,7 +23,7 @@
 //! seed and band, the same grids bit for bit.
 
 use crate::cache::road_profile;
-use crate::document::{Kind, Method, Scenario};
+use crate::document::{Kind, Method, Scenario, TyreContact};
 use crate::error::{failed, RunError};
 use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
@@ -252,12 +252,17 @@ fn lift_off(s: &Scenario, t: &LiftOffTally, static_loads: &[f64; 6]) -> LiftOff 
         .filter(|(_, &share)| share > 0.0)
         .map(|(i, share)| format!("wheel {} {:.3} %", i + 1, 100.0 * share))
         .collect();
-    let warning = (!lifted.is_empty()).then(|| {
-        format!(
+    let warning = (!lifted.is_empty()).then(|| match s.tyre_contact {
+        TyreContact::Linear => format!(
             "lift-off: the total tyre load falls below zero ({} of the analysed time); there \
              the linear model has the tyre pull on the road and its results are not physical",
             lifted.join(", ")
-        )
+        ),
+        TyreContact::Unilateral => format!(
+            "lift-off: wheels in flight ({} of the analysed time); the unilateral tyres carry \
+             no load there (modelled, not an error)",
+            lifted.join(", ")
+        ),
     });
     LiftOff {
         wheels,

@@ -3,7 +3,9 @@
 //! accepted scenario runs; a refused one gets a [`FieldError`] naming the field by its JSON
 //! path and the value.
 
-use crate::document::{model_default, Kind, Method, Scenario, BLOCK_PARAMETERS, MOTOR_PHASES};
+use crate::document::{
+    model_default, Kind, Method, Scenario, TyreContact, BLOCK_PARAMETERS, MOTOR_PHASES,
+};
 use crate::error::{from_value, FieldError};
 use crate::limits::*;
 use agrivib_model::parameters::parameter_index;
@@ -12,7 +14,7 @@ use agrivib_model::{output_index, Parameters, Vehicle};
 use serde_json::{json, Value};
 
 /// The model parameters that scenario fields set, and the field (JSON path).
-const OWNED_PARAMETERS: [(&str, &str); 21] = [
+const OWNED_PARAMETERS: [(&str, &str); 22] = [
     ("speed", "speed_kmh"),
     ("road_grade", "grade"),
     ("road_seed", "seed"),
@@ -34,6 +36,7 @@ const OWNED_PARAMETERS: [(&str, &str); 21] = [
     ("motor_phase_5", "motors.phases[4]"),
     ("motor_phase_6", "motors.phases[5]"),
     ("block_edge", "block_edge"),
+    ("tyre_contact", "tyre_contact"),
 ];
 
 /// The scenario field of a model parameter (`parameters.<name>` for the rest).
@@ -337,6 +340,13 @@ impl Scenario {
                 "method",
                 "spectral",
                 "the spectral method needs a stationary random road: random_road or compare only",
+            ));
+        }
+        if self.method == Method::Spectral && self.tyre_contact == TyreContact::Unilateral {
+            return Err(FieldError::new(
+                "tyre_contact",
+                "unilateral",
+                "the spectral method is linear and cannot lift a tyre off the road: use method \"time\" or tyre_contact \"linear\"",
             ));
         }
         if self.kind == Kind::Compare && !self.engine_on() && !self.motors_on() {
