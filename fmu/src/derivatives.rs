@@ -33,6 +33,27 @@ fn harmonic_derivatives(sources: &HarmonicSources, t: f64) -> (Harmonics, Harmon
 }
 
 impl Instance {
+    /// With unilateral tyres (`tyre_contact = 1`) the derivatives above are those of the
+    /// linear system only while every tyre is on the road; a wheel in flight changes the
+    /// system (and its contact may switch within any perturbation), so they are refused then.
+    fn check_all_tyres_on(&self) -> Result<(), CallError> {
+        let off: Vec<String> = match &self.data.run {
+            Some(run) => (0..6)
+                .filter(|i| run.simulator.contact() & (1 << i) == 0)
+                .map(|i| (i + 1).to_string())
+                .collect(),
+            None => Vec::new(),
+        };
+        if off.is_empty() {
+            return Ok(());
+        }
+        Err(format!(
+            "derivatives are refused while wheel(s) {} are off the road (tyre_contact = 1): the \
+             unilateral contact is not linear there",
+            off.join(", ")
+        ))
+    }
+
     /// `dv_unknown(i) = Σ_j ∂unknown_i/∂known_j · dv_known(j)`: every reference is checked
     /// (unknowns: Real outputs or calculated parameters; knowns: Real inputs) before any seed
     /// is read or any result written.
@@ -59,6 +80,7 @@ impl Instance {
                 ));
             }
         }
+        self.check_all_tyres_on()?;
         for j in 0..n_known {
             let v = self.lookup(known(j), Access::Real)?;
             if v.causality != Causality::Input {
@@ -130,6 +152,7 @@ impl Instance {
             .run
             .as_ref()
             .ok_or("no simulation: output derivatives exist after initialisation")?;
+        self.check_all_tyres_on()?;
         let model = run.simulator.model();
         if model.road.is_some() {
             return Err(

@@ -10,8 +10,8 @@ use crate::logging::{Category, Logger, Status};
 use crate::variables::{calculated, Access, Calculated, Causality, Source, VariableTable};
 use agrivib_model::response::natural_frequencies;
 use agrivib_model::simulation::road_substep_travel;
-use agrivib_model::state_space::{Input, INPUT_COUNT, OUTPUT_COUNT};
-use agrivib_model::{Model, Parameters, Simulator, PARAMETER_TABLE};
+use agrivib_model::state_space::{Input, State, INPUT_COUNT, OUTPUT_COUNT};
+use agrivib_model::{Model, Parameters, Stepper, PARAMETER_TABLE};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -87,7 +87,8 @@ pub mod allowed {
 /// A running simulation after initialisation.
 #[derive(Debug, Clone)]
 pub struct Run {
-    pub simulator: Simulator,
+    /// the linear or the unilateral stepper, as `tyre_contact` asks
+    pub simulator: Stepper,
     /// the calculated parameters, in value-reference order
     pub calculated: Vec<f64>,
 }
@@ -261,8 +262,13 @@ impl Instance {
         let model = self.model()?;
         let calculated = calculated_values(&model);
         self.pending_model = None;
+        let mut simulator = Stepper::new(model);
+        // At rest in static equilibrium; unilateral tyres start with the contact that the
+        // inputs set during initialisation give (a road input below a tyre's static
+        // deflection lifts it at once).
+        simulator.resume(State::zeros(), 0.0, &self.data.inputs);
         self.data.run = Some(Run {
-            simulator: Simulator::new(model),
+            simulator,
             calculated,
         });
         self.data.mode = Mode::StepComplete;
@@ -408,7 +414,7 @@ impl Instance {
                     .outputs_into(&self.data.inputs, &mut self.outputs),
                 None => {
                     // before initialisation ends: at rest at the start time
-                    let simulator = Simulator::new(self.model()?);
+                    let simulator = Stepper::new(self.model()?);
                     simulator.outputs_into(&self.data.inputs, &mut self.outputs);
                 }
             }
@@ -606,6 +612,7 @@ impl Instance {
             ));
         }
         let (state_before, time_before) = (*run.simulator.state(), run.simulator.time());
+        let contact_before = run.simulator.contact();
         // Take the importer's time, so that rounding in the sum of steps never accumulates.
         if point != now {
             run.simulator.restore(state_before, point - start);
@@ -625,6 +632,7 @@ impl Instance {
             self.data.inputs = inputs_before;
             if let Some(run) = self.data.run.as_mut() {
                 run.simulator.restore(state_before, time_before);
+                run.simulator.set_contact(contact_before);
             }
             self.outputs_valid = false;
             return Err(format!("step from {point} s over {h} s refused: {e}"));

@@ -311,6 +311,36 @@ impl Tyres {
         w
     }
 
+    /// Each tyre's deflection `δ_i`, m, and would-be load `F_i`, N, at state `x` with inputs `u`.
+    fn loads(&self, x: &State, u: &[f64]) -> ([f64; WHEEL_COUNT], [f64; WHEEL_COUNT]) {
+        let mut delta = [0.0; WHEEL_COUNT];
+        let mut load = [0.0; WHEEL_COUNT];
+        for i in 0..WHEEL_COUNT {
+            let row = &self.rows[i];
+            let (mut y, mut yd) = (0.0, 0.0);
+            for r in 0..DOF_COUNT {
+                y += row[r] * x[r];
+                yd += row[r] * x[DOF_COUNT + r];
+            }
+            delta[i] = self.static_deflection[i] + u[ROAD_DISPLACEMENT + i] - y;
+            let rate = u[ROAD_VELOCITY + i] - yd;
+            load[i] = self.stiffness[i] * delta[i] + self.damping[i] * rate;
+        }
+        (delta, load)
+    }
+
+    /// The wheels on the road at state `x` with inputs `u`.
+    fn contact(&self, x: &State, u: &[f64]) -> ContactMask {
+        let (delta, load) = self.loads(x, u);
+        (0..WHEEL_COUNT).fold(0, |m, i| {
+            if delta[i] > 0.0 && load[i] > 0.0 {
+                m | (1 << i)
+            } else {
+                m
+            }
+        })
+    }
+
     /// Adds the flight forces `-F_static_i` of the wheels off the road to the motor inputs.
     fn add_flight_forces(&self, mask: ContactMask, u: &mut [f64]) {
         for i in (0..WHEEL_COUNT).filter(|i| mask & (1 << i) == 0) {
@@ -443,17 +473,14 @@ impl ContactSimulator {
     }
 
     /// The contact that the state now and the inputs `external` (plus the sources) give.
-    pub fn contact_now(&mut self, external: &Input) -> ContactMask {
+    pub fn contact_now(&self, external: &Input) -> ContactMask {
         let u = self.inputs_now(external);
-        let configuration = configuration(&mut self.configurations, &self.model.space, ALL_ON);
-        self.tyres
-            .wheels(
-                configuration,
-                &self.state,
-                u.as_slice(),
-                &[0.0; INPUT_COUNT],
-            )
-            .contact()
+        self.tyres.contact(&self.state, u.as_slice())
+    }
+
+    /// Sets the contact configuration (bit i: wheel i + 1 on the road).
+    pub fn set_contact(&mut self, contact: ContactMask) {
+        self.mask = contact & ALL_ON;
     }
 
     /// Advances by `h` with external inputs `external + τ slope` (as [`crate::Simulator::step`]).
@@ -672,18 +699,12 @@ impl ContactSimulator {
 
     /// The inputs the outputs see: the inputs now with, at each wheel off the road, the force
     /// that cancels its tyre's linear load (so that its total load is 0).
-    fn effective_inputs(&mut self, external: &Input) -> Input {
+    fn effective_inputs(&self, external: &Input) -> Input {
         let mut u = self.inputs_now(external);
         if self.mask != ALL_ON {
-            let configuration = configuration(&mut self.configurations, &self.model.space, ALL_ON);
-            let w = self.tyres.wheels(
-                configuration,
-                &self.state,
-                u.as_slice(),
-                &[0.0; INPUT_COUNT],
-            );
+            let (_, load) = self.tyres.loads(&self.state, u.as_slice());
             for i in (0..WHEEL_COUNT).filter(|i| self.mask & (1 << i) == 0) {
-                u[MOTOR_FORCE + i] -= w.load[i];
+                u[MOTOR_FORCE + i] -= load[i];
             }
         }
         u
@@ -691,7 +712,7 @@ impl ContactSimulator {
 
     /// All outputs now (as [`crate::Simulator::outputs_into`]), with the tyres off the road
     /// carrying nothing: `F_tyre_i = -F_static_i`, `F_tyre_total_i = 0`.
-    pub fn outputs_into(&mut self, external: &Input, y: &mut [f64]) {
+    pub fn outputs_into(&self, external: &Input, y: &mut [f64]) {
         let u = self.effective_inputs(external);
         self.model.space.outputs_into(&self.state, &u, y);
         for i in (0..WHEEL_COUNT).filter(|i| self.mask & (1 << i) == 0) {
@@ -701,14 +722,14 @@ impl ContactSimulator {
     }
 
     /// All outputs now.
-    pub fn outputs(&mut self, external: &Input) -> Vec<f64> {
+    pub fn outputs(&self, external: &Input) -> Vec<f64> {
         let mut y = vec![0.0; OUTPUT_COUNT];
         self.outputs_into(external, &mut y);
         y
     }
 
     /// The outputs of `rows` now (as [`crate::Simulator::selected_outputs_into`]).
-    pub fn selected_outputs_into(&mut self, external: &Input, rows: &OutputRows, y: &mut [f64]) {
+    pub fn selected_outputs_into(&self, external: &Input, rows: &OutputRows, y: &mut [f64]) {
         let u = self.effective_inputs(external);
         rows.evaluate_into(&self.state, &u, y);
         if self.mask != ALL_ON {

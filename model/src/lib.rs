@@ -12,6 +12,7 @@
 //! - [`road`]: the ISO 8608 random road and the blocks.
 //! - [`lift_off`]: where the linear tyres would pull on the road.
 //! - [`simulation`]: the stepper with the built-in sources, shared by FMU, server and CLI.
+//! - [`stepper`]: the linear or the unilateral stepper, as `tyre_contact` asks.
 //! - [`analysis`]: RMS, Welch PSD, peaks, ISO 2631-1 weighting.
 
 pub mod analysis;
@@ -23,9 +24,11 @@ pub mod response;
 pub mod road;
 pub mod simulation;
 pub mod state_space;
+pub mod stepper;
 pub mod vehicle;
 
 pub use parameters::{ParameterError, ParameterInfo, ParameterKind, Parameters, PARAMETER_TABLE};
 pub use simulation::{Model, Simulator};
 pub use state_space::{output_index, output_table, StateSpace};
+pub use stepper::Stepper;
 pub use vehicle::Vehicle;

@@ -57,7 +57,7 @@ DEFAULTS = {
     "L1": 2.0, "L2": 1.5, "L3": 1.5, "L4": 2.0, "L5": 2.0, "L6": 1.2,
     "L8": 0.4, "L9": 1.0, "Lf": 0.7, "Lr": 0.8, "L_hitch": 0.8,
     # "Validity": they change no dynamics of the linear point-contact model at these values.
-    "gravity": 9.81, "tyre_contact_length": 0.0,
+    "gravity": 9.81, "tyre_contact_length": 0.0, "tyre_contact": 0,
     "speed": 30.0 / 3.6,
     "road_grade": 0, "road_seed": 1, "road_n_min": 0.011, "road_n_max": 2.83,
     "block_1_height": 0.0, "block_2_height": 0.0,

@@ -23,7 +23,7 @@ use crate::logging::{Category, Logger, LoggerCallback, Status};
 use crate::serialization;
 use crate::uri::{parse_resource_location, Location};
 use crate::variables::{Access, VariableTable};
-use agrivib_model::Simulator;
+use agrivib_model::Stepper;
 use std::ffi::{c_char, c_int, c_void, CStr};
 use std::fmt::Display;
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -147,8 +147,10 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             let mut data = decoded.data;
             if let Some(r) = decoded.run {
                 let model = inst.model_for(&data.parameters)?;
-                let mut simulator = Simulator::new(model.clone());
-                simulator.restore(r.state, r.time);
+                let mut simulator = Stepper::new(model.clone());
+                // The bytes hold no contact configuration: with unilateral tyres it is the
+                // one the state and the restored inputs give.
+                simulator.resume(r.state, r.time, &data.inputs);
                 data.run = Some(Run {
                     simulator,
                     calculated: calculated_values(&model),
