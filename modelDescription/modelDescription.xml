@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AgriVehicle11Dof" guid="{faec188c-7787-12a1-006a-bbb59339c85e}" description="11-DOF ride-vibration model of a six-wheel articulated electric-drive agricultural vehicle (road, engine and motor excitation), integrated exactly" version="0.1.0" generationTool="agrivib-fmu 0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AgriVehicle11Dof" guid="{573a8f27-bbc4-37c8-c73c-0e705f33d507}" description="11-DOF ride-vibration model of a six-wheel articulated electric-drive agricultural vehicle (road, engine and motor excitation), integrated exactly" version="0.1.0" generationTool="agrivib-fmu 0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AgriVehicle11Dof" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="2" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="kg">
@@ -370,403 +370,406 @@
       <Real unit="m" min="0" max="5" start="0"/>
     </ScalarVariable>
     <!-- 75 -->
+    <ScalarVariable name="tyre_contact" valueReference="1074" description="tyre contact: 0 = linear (the paper&apos;s: a tyre may pull on the road), 1 = unilateral (a tyre carries load only while its deflection and its load are positive)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- 76 -->
     <ScalarVariable name="engine_frequency" valueReference="2000" description="engine excitation frequency of eq. 1, n lambda Z / (60 tau)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 77 -->
     <ScalarVariable name="motor_frequency" valueReference="2001" description="motor excitation frequency of eq. 4, 2 n p / 60" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 78 -->
     <ScalarVariable name="f_n_1" valueReference="2002" description="undamped natural frequency 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 79 -->
     <ScalarVariable name="f_n_2" valueReference="2003" description="undamped natural frequency 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 80 -->
     <ScalarVariable name="f_n_3" valueReference="2004" description="undamped natural frequency 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 81 -->
     <ScalarVariable name="f_n_4" valueReference="2005" description="undamped natural frequency 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 82 -->
     <ScalarVariable name="f_n_5" valueReference="2006" description="undamped natural frequency 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 83 -->
     <ScalarVariable name="f_n_6" valueReference="2007" description="undamped natural frequency 6 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 84 -->
     <ScalarVariable name="f_n_7" valueReference="2008" description="undamped natural frequency 7 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 85 -->
     <ScalarVariable name="f_n_8" valueReference="2009" description="undamped natural frequency 8 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 86 -->
     <ScalarVariable name="f_n_9" valueReference="2010" description="undamped natural frequency 9 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 87 -->
     <ScalarVariable name="f_n_10" valueReference="2011" description="undamped natural frequency 10 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 88 -->
     <ScalarVariable name="f_n_11" valueReference="2012" description="undamped natural frequency 11 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 89 -->
     <ScalarVariable name="F_static_1" valueReference="2013" description="static load of tyre 1 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_1 = F_static_1 + F_tyre_1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 90 -->
     <ScalarVariable name="F_static_2" valueReference="2014" description="static load of tyre 2 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_2 = F_static_2 + F_tyre_2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 91 -->
     <ScalarVariable name="F_static_3" valueReference="2015" description="static load of tyre 3 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_3 = F_static_3 + F_tyre_3)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 92 -->
     <ScalarVariable name="F_static_4" valueReference="2016" description="static load of tyre 4 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_4 = F_static_4 + F_tyre_4)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 93 -->
     <ScalarVariable name="F_static_5" valueReference="2017" description="static load of tyre 5 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_5 = F_static_5 + F_tyre_5)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 94 -->
     <ScalarVariable name="F_static_6" valueReference="2018" description="static load of tyre 6 on a level road, positive in compression (K Y_s = -g M r; F_tyre_total_6 = F_static_6 + F_tyre_6)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 95 -->
     <ScalarVariable name="z_road_1" valueReference="3000" description="road displacement under wheel 1 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 96 -->
     <ScalarVariable name="z_road_2" valueReference="3001" description="road displacement under wheel 2 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 97 -->
     <ScalarVariable name="z_road_3" valueReference="3002" description="road displacement under wheel 3 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 98 -->
     <ScalarVariable name="z_road_4" valueReference="3003" description="road displacement under wheel 4 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 99 -->
     <ScalarVariable name="z_road_5" valueReference="3004" description="road displacement under wheel 5 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 100 -->
     <ScalarVariable name="z_road_6" valueReference="3005" description="road displacement under wheel 6 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 101 -->
     <ScalarVariable name="v_road_1" valueReference="3006" description="road vertical velocity under wheel 1 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 102 -->
     <ScalarVariable name="v_road_2" valueReference="3007" description="road vertical velocity under wheel 2 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 103 -->
     <ScalarVariable name="v_road_3" valueReference="3008" description="road vertical velocity under wheel 3 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 104 -->
     <ScalarVariable name="v_road_4" valueReference="3009" description="road vertical velocity under wheel 4 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 105 -->
     <ScalarVariable name="v_road_5" valueReference="3010" description="road vertical velocity under wheel 5 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 106 -->
     <ScalarVariable name="v_road_6" valueReference="3011" description="road vertical velocity under wheel 6 (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 107 -->
     <ScalarVariable name="F_motor_1" valueReference="3012" description="vertical motor force at wheel 1&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 108 -->
     <ScalarVariable name="F_motor_2" valueReference="3013" description="vertical motor force at wheel 2&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 109 -->
     <ScalarVariable name="F_motor_3" valueReference="3014" description="vertical motor force at wheel 3&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 110 -->
     <ScalarVariable name="F_motor_4" valueReference="3015" description="vertical motor force at wheel 4&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 111 -->
     <ScalarVariable name="F_motor_5" valueReference="3016" description="vertical motor force at wheel 5&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 112 -->
     <ScalarVariable name="F_motor_6" valueReference="3017" description="vertical motor force at wheel 6&apos;s centre, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 113 -->
     <ScalarVariable name="F_engine" valueReference="3018" description="vertical engine force at its centre of gravity, positive up (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 114 -->
     <ScalarVariable name="F_cab" valueReference="3019" description="coupling port: vertical force on the front frame at the cab point (L6, 0), positive up (a seat or cab suspension pushing back) (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 114 -->
+    <!-- 115 -->
     <ScalarVariable name="F_hitch" valueReference="3020" description="coupling port: vertical force on the rear frame at the hitch (-(L2 + L3 + L_hitch), 0), positive up (an implement pushing back) (added to the built-in sources)" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 115 -->
+    <!-- 116 -->
     <ScalarVariable name="a_cab" valueReference="4000" description="vertical acceleration of the cab" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 117 -->
     <ScalarVariable name="a_susp_fl" valueReference="4001" description="vertical acceleration of the front-left suspension top (upper fulcrum of the left suspension)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 117 -->
+    <!-- 118 -->
     <ScalarVariable name="a_rear_frame" valueReference="4002" description="vertical acceleration of the rear frame at the left bogie pivot" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 118 -->
+    <!-- 119 -->
     <ScalarVariable name="a_motor_fl" valueReference="4003" description="vertical acceleration of wheel 1 (upper fulcrum of the left motor)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 119 -->
+    <!-- 120 -->
     <ScalarVariable name="F_tyre_1" valueReference="4004" description="dynamic load of tyre 1, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 120 -->
+    <!-- 121 -->
     <ScalarVariable name="F_tyre_2" valueReference="4005" description="dynamic load of tyre 2, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 121 -->
+    <!-- 122 -->
     <ScalarVariable name="F_tyre_3" valueReference="4006" description="dynamic load of tyre 3, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 122 -->
+    <!-- 123 -->
     <ScalarVariable name="F_tyre_4" valueReference="4007" description="dynamic load of tyre 4, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 123 -->
+    <!-- 124 -->
     <ScalarVariable name="F_tyre_5" valueReference="4008" description="dynamic load of tyre 5, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 124 -->
+    <!-- 125 -->
     <ScalarVariable name="F_tyre_6" valueReference="4009" description="dynamic load of tyre 6, positive in compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 125 -->
+    <!-- 126 -->
     <ScalarVariable name="d_susp_1" valueReference="4010" description="front suspension left deflection, top minus wheel, positive in extension" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 126 -->
+    <!-- 127 -->
     <ScalarVariable name="d_susp_2" valueReference="4011" description="front suspension right deflection, top minus wheel, positive in extension" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 127 -->
+    <!-- 128 -->
     <ScalarVariable name="z_a" valueReference="4012" description="bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 128 -->
+    <!-- 129 -->
     <ScalarVariable name="alpha" valueReference="4013" description="pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 129 -->
+    <!-- 130 -->
     <ScalarVariable name="theta_1" valueReference="4014" description="roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 130 -->
+    <!-- 131 -->
     <ScalarVariable name="theta_2" valueReference="4015" description="roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 131 -->
+    <!-- 132 -->
     <ScalarVariable name="z_w1" valueReference="4016" description="vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 132 -->
+    <!-- 133 -->
     <ScalarVariable name="z_w2" valueReference="4017" description="vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 133 -->
+    <!-- 134 -->
     <ScalarVariable name="beta_1" valueReference="4018" description="angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 134 -->
+    <!-- 135 -->
     <ScalarVariable name="beta_2" valueReference="4019" description="angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 135 -->
+    <!-- 136 -->
     <ScalarVariable name="z_e" valueReference="4020" description="bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 136 -->
+    <!-- 137 -->
     <ScalarVariable name="alpha_e" valueReference="4021" description="engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 137 -->
+    <!-- 138 -->
     <ScalarVariable name="theta_e" valueReference="4022" description="engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 138 -->
+    <!-- 139 -->
     <ScalarVariable name="z_a_dot" valueReference="4023" description="velocity: bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 139 -->
+    <!-- 140 -->
     <ScalarVariable name="alpha_dot" valueReference="4024" description="velocity: pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 140 -->
+    <!-- 141 -->
     <ScalarVariable name="theta_1_dot" valueReference="4025" description="velocity: roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 141 -->
+    <!-- 142 -->
     <ScalarVariable name="theta_2_dot" valueReference="4026" description="velocity: roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 142 -->
+    <!-- 143 -->
     <ScalarVariable name="z_w1_dot" valueReference="4027" description="velocity: vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 143 -->
+    <!-- 144 -->
     <ScalarVariable name="z_w2_dot" valueReference="4028" description="velocity: vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 144 -->
+    <!-- 145 -->
     <ScalarVariable name="beta_1_dot" valueReference="4029" description="velocity: angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 145 -->
+    <!-- 146 -->
     <ScalarVariable name="beta_2_dot" valueReference="4030" description="velocity: angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 146 -->
+    <!-- 147 -->
     <ScalarVariable name="z_e_dot" valueReference="4031" description="velocity: bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 147 -->
+    <!-- 148 -->
     <ScalarVariable name="alpha_e_dot" valueReference="4032" description="velocity: engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 148 -->
+    <!-- 149 -->
     <ScalarVariable name="theta_e_dot" valueReference="4033" description="velocity: engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 149 -->
+    <!-- 150 -->
     <ScalarVariable name="z_a_ddot" valueReference="4034" description="acceleration: bounce of the sprung mass at G" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 150 -->
+    <!-- 151 -->
     <ScalarVariable name="alpha_ddot" valueReference="4035" description="acceleration: pitch of the sprung mass (&gt; 0 lifts the rear)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 151 -->
+    <!-- 152 -->
     <ScalarVariable name="theta_1_ddot" valueReference="4036" description="acceleration: roll of the front frame (&gt; 0 lifts the left side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 152 -->
+    <!-- 153 -->
     <ScalarVariable name="theta_2_ddot" valueReference="4037" description="acceleration: roll of the rear frame" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 153 -->
+    <!-- 154 -->
     <ScalarVariable name="z_w1_ddot" valueReference="4038" description="acceleration: vertical displacement of the front-left wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 154 -->
+    <!-- 155 -->
     <ScalarVariable name="z_w2_ddot" valueReference="4039" description="acceleration: vertical displacement of the front-right wheel" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 155 -->
+    <!-- 156 -->
     <ScalarVariable name="beta_1_ddot" valueReference="4040" description="acceleration: angle of the left balance beam (&gt; 0 lifts its rear end)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 156 -->
+    <!-- 157 -->
     <ScalarVariable name="beta_2_ddot" valueReference="4041" description="acceleration: angle of the right balance beam" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 157 -->
+    <!-- 158 -->
     <ScalarVariable name="z_e_ddot" valueReference="4042" description="acceleration: bounce of the engine at its centre of gravity" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 158 -->
+    <!-- 159 -->
     <ScalarVariable name="alpha_e_ddot" valueReference="4043" description="acceleration: engine pitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 159 -->
+    <!-- 160 -->
     <ScalarVariable name="theta_e_ddot" valueReference="4044" description="acceleration: engine roll" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <!-- 160 -->
+    <!-- 161 -->
     <ScalarVariable name="z_cab" valueReference="4045" description="coupling port: vertical displacement of the cab point from static equilibrium" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 161 -->
+    <!-- 162 -->
     <ScalarVariable name="v_cab" valueReference="4046" description="coupling port: vertical velocity of the cab point" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 162 -->
+    <!-- 163 -->
     <ScalarVariable name="z_hitch" valueReference="4047" description="coupling port: vertical displacement of the hitch from static equilibrium" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 163 -->
+    <!-- 164 -->
     <ScalarVariable name="v_hitch" valueReference="4048" description="coupling port: vertical velocity of the hitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 164 -->
+    <!-- 165 -->
     <ScalarVariable name="a_hitch" valueReference="4049" description="coupling port: vertical acceleration of the hitch" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 165 -->
+    <!-- 166 -->
     <ScalarVariable name="F_tyre_total_1" valueReference="4050" description="total load of tyre 1, F_static_1 + F_tyre_1, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 166 -->
+    <!-- 167 -->
     <ScalarVariable name="F_tyre_total_2" valueReference="4051" description="total load of tyre 2, F_static_2 + F_tyre_2, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 167 -->
+    <!-- 168 -->
     <ScalarVariable name="F_tyre_total_3" valueReference="4052" description="total load of tyre 3, F_static_3 + F_tyre_3, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 168 -->
+    <!-- 169 -->
     <ScalarVariable name="F_tyre_total_4" valueReference="4053" description="total load of tyre 4, F_static_4 + F_tyre_4, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 169 -->
+    <!-- 170 -->
     <ScalarVariable name="F_tyre_total_5" valueReference="4054" description="total load of tyre 5, F_static_5 + F_tyre_5, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 170 -->
+    <!-- 171 -->
     <ScalarVariable name="F_tyre_total_6" valueReference="4055" description="total load of tyre 6, F_static_6 + F_tyre_6, positive in compression (below zero the linear model has the tyre pull on the road: lift-off)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="115" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="116" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="117" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="118" dependencies="94 100 106" dependenciesKind="fixed fixed fixed"/>
-      <Unknown index="119" dependencies="94 100" dependenciesKind="fixed fixed"/>
+      <Unknown index="116" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="117" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="118" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="119" dependencies="95 101 107" dependenciesKind="fixed fixed fixed"/>
       <Unknown index="120" dependencies="95 101" dependenciesKind="fixed fixed"/>
       <Unknown index="121" dependencies="96 102" dependenciesKind="fixed fixed"/>
       <Unknown index="122" dependencies="97 103" dependenciesKind="fixed fixed"/>
       <Unknown index="123" dependencies="98 104" dependenciesKind="fixed fixed"/>
       <Unknown index="124" dependencies="99 105" dependenciesKind="fixed fixed"/>
-      <Unknown index="125" dependencies=""/>
+      <Unknown index="125" dependencies="100 106" dependenciesKind="fixed fixed"/>
       <Unknown index="126" dependencies=""/>
       <Unknown index="127" dependencies=""/>
       <Unknown index="128" dependencies=""/>
@@ -790,31 +793,31 @@
       <Unknown index="146" dependencies=""/>
       <Unknown index="147" dependencies=""/>
       <Unknown index="148" dependencies=""/>
-      <Unknown index="149" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="150" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="151" dependencies=""/>
-      <Unknown index="152" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="153" dependencies="94 100 106" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="149" dependencies=""/>
+      <Unknown index="150" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="151" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="152" dependencies=""/>
+      <Unknown index="153" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
       <Unknown index="154" dependencies="95 101 107" dependenciesKind="fixed fixed fixed"/>
-      <Unknown index="155" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="156" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="157" dependencies="112" dependenciesKind="fixed"/>
-      <Unknown index="158" dependencies=""/>
+      <Unknown index="155" dependencies="96 102 108" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="156" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="157" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="158" dependencies="113" dependenciesKind="fixed"/>
       <Unknown index="159" dependencies=""/>
       <Unknown index="160" dependencies=""/>
       <Unknown index="161" dependencies=""/>
       <Unknown index="162" dependencies=""/>
       <Unknown index="163" dependencies=""/>
-      <Unknown index="164" dependencies="96 97 98 99 102 103 104 105 108 109 110 111 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="165" dependencies="94 100" dependenciesKind="fixed fixed"/>
+      <Unknown index="164" dependencies=""/>
+      <Unknown index="165" dependencies="97 98 99 100 103 104 105 106 109 110 111 112 114 115" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
       <Unknown index="166" dependencies="95 101" dependenciesKind="fixed fixed"/>
       <Unknown index="167" dependencies="96 102" dependenciesKind="fixed fixed"/>
       <Unknown index="168" dependencies="97 103" dependenciesKind="fixed fixed"/>
       <Unknown index="169" dependencies="98 104" dependenciesKind="fixed fixed"/>
       <Unknown index="170" dependencies="99 105" dependenciesKind="fixed fixed"/>
+      <Unknown index="171" dependencies="100 106" dependenciesKind="fixed fixed"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="75"/>
       <Unknown index="76"/>
       <Unknown index="77"/>
       <Unknown index="78"/>
@@ -833,7 +836,7 @@
       <Unknown index="91"/>
       <Unknown index="92"/>
       <Unknown index="93"/>
-      <Unknown index="115"/>
+      <Unknown index="94"/>
       <Unknown index="116"/>
       <Unknown index="117"/>
       <Unknown index="118"/>
@@ -889,6 +892,7 @@
       <Unknown index="168"/>
       <Unknown index="169"/>
       <Unknown index="170"/>
+      <Unknown index="171"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -337,6 +337,28 @@ fn one_long_step_equals_many_short_ones_through_bounces() {
     assert!(long.switches() >= 3, "{} switches", long.switches());
     assert_eq!(long.switches(), short.switches());
     assert_eq!(long.contact(), short.contact());
+    // The motors at 8 Hz (80 rpm, the wheel-hop frequency) with 100 kN: the wheels leave and
+    // meet the road again and again (11 switches in 0.5 s; measured difference 3e-9).
+    let p = unilateral(Parameters {
+        motor_excitation: 1.0,
+        motor_speed: 80.0,
+        motor_force: 100e3,
+        ..Default::default()
+    });
+    let mut long = ContactSimulator::new(Arc::new(Model::new(&p).unwrap()));
+    let mut short = long.clone();
+    long.step(0.5, &Input::zeros(), &Input::zeros()).unwrap();
+    for k in 0..500 {
+        // the importer's time k × 1 ms, as the FMU takes it
+        let x = *short.state();
+        let contact = short.contact();
+        short.restore(x, k as f64 * 1e-3, contact);
+        short.step(1e-3, &Input::zeros(), &Input::zeros()).unwrap();
+    }
+    let e = (long.state() - short.state()).amax() / short.state().amax();
+    assert!(e < 1e-7, "{e:e}");
+    assert!(long.switches() >= 10, "{} switches", long.switches());
+    assert_eq!(long.switches(), short.switches());
 }
 
 #[test]
