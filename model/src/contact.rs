@@ -239,19 +239,23 @@ fn switch_inside(mask: ContactMask, wa: &Wheels, wb: &Wheels, h: f64) -> bool {
     if wb.contact() != mask {
         return true;
     }
+    // The cubic is within (4/27) h (|m0| + |m1|) of the values' range (the Hermite basis of
+    // the rates peaks at 4/27): most pieces are decided by that bound alone.
+    let reach = |p0: f64, m0: f64, p1: f64, m1: f64| {
+        let slack = 4.0 / 27.0 * h * (m0.abs() + m1.abs());
+        (p0.min(p1) - slack, p0.max(p1) + slack)
+    };
     (0..WHEEL_COUNT).any(|i| {
-        let delta = hermite_range(
-            wa.delta[i],
-            wa.delta_rate[i],
-            wb.delta[i],
-            wb.delta_rate[i],
-            h,
-        );
-        let load = hermite_range(wa.load[i], wa.load_rate[i], wb.load[i], wb.load_rate[i], h);
+        let (da, db) = (wa.delta[i], wb.delta[i]);
+        let (dra, drb) = (wa.delta_rate[i], wb.delta_rate[i]);
+        let (fa, fb) = (wa.load[i], wb.load[i]);
+        let (fra, frb) = (wa.load_rate[i], wb.load_rate[i]);
         if mask & (1 << i) != 0 {
-            delta.0 <= 0.0 || load.0 <= 0.0
+            (reach(da, dra, db, drb).0 <= 0.0 && hermite_range(da, dra, db, drb, h).0 <= 0.0)
+                || (reach(fa, fra, fb, frb).0 <= 0.0 && hermite_range(fa, fra, fb, frb, h).0 <= 0.0)
         } else {
-            delta.1 > 0.0 && load.1 > 0.0
+            (reach(da, dra, db, drb).1 > 0.0 && hermite_range(da, dra, db, drb, h).1 > 0.0)
+                && (reach(fa, fra, fb, frb).1 > 0.0 && hermite_range(fa, fra, fb, frb, h).1 > 0.0)
         }
     })
 }

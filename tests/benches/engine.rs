@@ -12,6 +12,8 @@
 //! - `linearity`: time per analysed sample of the preset job at 10, 60, 120, 600, 1600 s
 //!   (2560 Hz) and at 512, 2560, 10240 Hz (60 s), each beside its neighbour.
 //! - `rss`: peak RSS of the 600 s job, in a child process of its own.
+//! - `contact`: unilateral against linear tyres on the two-block presets and the random road
+//!   (issue 16: at most 2×).
 //!
 //! `cargo bench -p agrivib-tests --bench engine [-- SECTION]`
 
@@ -325,6 +327,40 @@ fn rss_child(duration_s: f64) {
     );
 }
 
+/// Unilateral against linear tyres on the same job (issue 16, step 5: target ≤ 2×), with
+/// the largest share of the analysed time a wheel spends in flight.
+fn bench_contact() {
+    let jobs = [
+        ("paper-two-block-10kmh", json!({})),
+        ("paper-two-block-10kmh", json!({"speed_kmh": 20})),
+        (PRESET, json!({})),
+        (PRESET, json!({"grade": "E"})),
+    ];
+    for (preset, overrides) in jobs {
+        let of = |contact: &str| {
+            let mut o = overrides.clone();
+            o["tyre_contact"] = json!(contact);
+            ScenarioRequest::scenario_from(&json!({"preset": preset, "overrides": o}))
+                .expect("the preset parses")
+        };
+        let (linear, unilateral) = (of("linear"), of("unilateral"));
+        let flight = match run(&unilateral, &mut |_| true).unwrap() {
+            ScenarioResult::Run(r) => r
+                .lift_off
+                .map_or(0.0, |l| l.wheels.iter().fold(0.0f64, |m, w| m.max(w.share))),
+            ScenarioResult::Compare(_) => f64::NAN,
+        };
+        let (tl, tu) = (job_s(&linear, 3), job_s(&unilateral, 3));
+        println!(
+            "engine: tyre_contact on {preset} {overrides}: linear {}, unilateral {} ({:.2}×, target ≤ 2×; a wheel in flight up to {:.2} % of the analysed time)",
+            ms(tl),
+            ms(tu),
+            tu / tl,
+            100.0 * flight
+        );
+    }
+}
+
 fn main() {
     if let Ok(d) = std::env::var(RSS_CHILD) {
         rss_child(d.parse().unwrap());
@@ -343,5 +379,8 @@ fn main() {
     }
     if want("rss") {
         bench_rss();
+    }
+    if want("contact") {
+        bench_contact();
     }
 }

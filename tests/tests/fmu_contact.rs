@@ -20,7 +20,9 @@ const BOUNCING: [(&str, f64); 4] = [
 ];
 
 fn totals() -> Vec<u32> {
-    (1..=6).map(|i| md().vr(&format!("F_tyre_total_{i}"))).collect()
+    (1..=6)
+        .map(|i| md().vr(&format!("F_tyre_total_{i}")))
+        .collect()
 }
 
 #[test]
