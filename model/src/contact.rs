@@ -36,7 +36,9 @@
 //! right end, then the new configuration runs from it). The piece grid is fixed by `dt`, not
 //! by where switches fall, so a switch costs about `2K` extra exact steps.
 
-use crate::exact::{sin_cos, Discretisation, HarmonicSources, Harmonics, STEP_MATCH_RELATIVE};
+use crate::exact::{
+    sin_cos, Discretisation, HarmonicSources, Harmonics, HARMONIC_COUNT, STEP_MATCH_RELATIVE,
+};
 use crate::lift_off::LiftOffTally;
 use crate::parameters::Parameters;
 use crate::simulation::{
@@ -48,6 +50,7 @@ use crate::state_space::{
     ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT, TYRE_LOAD_OUTPUT, TYRE_TOTAL_OUTPUT,
 };
 use crate::vehicle::{DOF_COUNT, WHEEL_COUNT};
+use nalgebra::DMatrix;
 use std::sync::Arc;
 
 /// A switch time is located to within this, s (the finest dyadic piece of a sub-step is not
@@ -156,15 +159,72 @@ impl Configuration {
         let (a, b) = (&self.a, &self.b);
         let table = &mut self.tables[pos];
         let dt = table.dt;
-        table.levels[level].get_or_insert_with(|| {
-            Arc::new(Discretisation::new(
-                a,
-                b,
-                sources,
-                dt / (1u64 << level) as f64,
-            ))
-        })
+        if table.levels[level].is_none() {
+            if level == 0 {
+                // The whole sub-step as the linear stepper builds it (bit for bit the same).
+                table.levels[0] = Some(Arc::new(Discretisation::new(a, b, sources, dt)));
+            } else {
+                // Every finer level at once: the finest by its Taylor series, each coarser
+                // one as the square of the next (exp(2hX) = exp(hX)², one product each
+                // instead of an exponential), all as increments over the identity.
+                let finest = table.levels.len() - 1;
+                let piece = |k: usize| dt / (1u64 << k) as f64;
+                let x = Discretisation::augmented(a, b, sources);
+                let mut increment_k = increment(&x, piece(finest));
+                let identity = DMatrix::<f64>::identity(x.nrows(), x.ncols());
+                for k in (1..=finest).rev() {
+                    if k < finest {
+                        increment_k = square_increment(&increment_k, piece(k + 1));
+                    }
+                    let e = &increment_k + &identity;
+                    table.levels[k] =
+                        Some(Arc::new(Discretisation::from_exponential(piece(k), &e)));
+                }
+            }
+        }
+        table.levels[level].as_ref().expect("built above")
     }
+}
+
+/// `exp(hX) - I` of the augmented matrix `x` by its Taylor series, for a step so short that
+/// `‖hX‖ ≲ 1e-5`: four terms leave `‖hX‖⁵/120 ≈ 1e-27`, and the increment keeps its full
+/// relative precision (`exp(hX)` itself would round it against the identity).
+fn increment(x: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
+    let hx = x * h;
+    let mut term = hx.clone();
+    let mut sum = hx.clone();
+    for j in 2..=4 {
+        term = &term * &hx / j as f64;
+        sum += &term;
+    }
+    sum
+}
+
+/// The increment `N = E - I` of the augmented exponential of a step `2h` from that of `h`,
+/// `(I + N)² - I = 2N + N²`, by its blocks: with N's first block row `[D G Γ0 Γ1]` (`D = Φ - I`)
+/// and the rest `[[0 V 0 0] [0 0 0 hI] [0 0 0 0]]` (`V = W - I`), the new first row is
+/// `2[D G Γ0 Γ1] + D[D G Γ0 Γ1] + [0 GV 0 hΓ0]`, `V' = 2V + V²`, and the ramp block `2hI`:
+/// a tenth of the dense product's work, and the increments never rounded against I.
+fn square_increment(e: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
+    let (n, k, m) = (STATE_COUNT, HARMONIC_COUNT, INPUT_COUNT);
+    let size = n + k + 2 * m;
+    let mut out = e.clone();
+    let top = e.view((0, 0), (n, size));
+    let new_top = top * 2.0 + e.view((0, 0), (n, n)) * top;
+    out.view_mut((0, 0), (n, size)).copy_from(&new_top);
+    let g_v = e.view((0, n), (n, k)) * e.view((n, n), (k, k));
+    let mut g = out.view_mut((0, n), (n, k));
+    g += g_v;
+    let gamma0 = e.view((0, n + k), (n, m)) * h;
+    let mut g1 = out.view_mut((0, n + k + m), (n, m));
+    g1 += gamma0;
+    let v = e.view((n, n), (k, k)).into_owned();
+    out.view_mut((n, n), (k, k))
+        .copy_from(&(&v * 2.0 + &v * &v));
+    for j in 0..m {
+        out[(n + k + j, n + k + m + j)] = 2.0 * h;
+    }
+    out
 }
 
 /// The level K of the finest piece `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`].
@@ -183,6 +243,8 @@ struct Wheels {
     load: [f64; WHEEL_COUNT],
     /// N/s
     load_rate: [f64; WHEEL_COUNT],
+    /// the wheel centre's acceleration `a_i·Ÿ`, m/s²
+    acceleration: [f64; WHEEL_COUNT],
 }
 
 impl Wheels {
@@ -295,6 +357,7 @@ impl Tyres {
             delta_rate: [0.0; WHEEL_COUNT],
             load: [0.0; WHEEL_COUNT],
             load_rate: [0.0; WHEEL_COUNT],
+            acceleration: [0.0; WHEEL_COUNT],
         };
         for i in 0..WHEEL_COUNT {
             let row = &self.rows[i];
@@ -311,6 +374,18 @@ impl Tyres {
             w.delta_rate[i] = rate;
             w.load[i] = self.stiffness[i] * delta + self.damping[i] * rate;
             w.load_rate[i] = self.stiffness[i] * rate + self.damping[i] * second;
+            w.acceleration[i] = acc;
+        }
+        w
+    }
+
+    /// `w` with the road's acceleration `du` of another sub-step (the state and the inputs
+    /// the same): only the load rates change.
+    fn with_road_acceleration(&self, w: &Wheels, du: &[f64]) -> Wheels {
+        let mut w = *w;
+        for i in 0..WHEEL_COUNT {
+            let second = du[ROAD_VELOCITY + i] - w.acceleration[i];
+            w.load_rate[i] = self.stiffness[i] * w.delta_rate[i] + self.damping[i] * second;
         }
         w
     }
@@ -377,6 +452,14 @@ pub struct ContactSimulator {
     switches: u64,
     /// time of the last switch located, s
     last_switch: Option<f64>,
+    /// bisections run (a switch, or a suspected excursion that was none)
+    searches: u64,
+    /// the wheels at the end of the last sub-step, with the configuration and inputs they
+    /// were evaluated at (the next sub-step starts there: they are reused when the
+    /// inputs there are the same)
+    end_wheels: Option<(ContactMask, Wheels)>,
+    /// the external inputs and slopes of the last step
+    last_external: Option<(Input, Input)>,
 }
 
 impl ContactSimulator {
@@ -418,6 +501,9 @@ impl ContactSimulator {
             detection_length: DETECTION_PHASE / omega_max.max(1e-300),
             switches: 0,
             last_switch: None,
+            searches: 0,
+            end_wheels: None,
+            last_external: None,
         };
         sim.mask = sim.contact_now(&Input::zeros());
         sim
@@ -446,6 +532,11 @@ impl ContactSimulator {
         self.switches
     }
 
+    /// Bisections run so far: the switches and the suspected excursions that were none.
+    pub fn searches(&self) -> u64 {
+        self.searches
+    }
+
     /// Time of the last switch located, s (the right end of its final bracket).
     pub fn last_switch_time(&self) -> Option<f64> {
         self.last_switch
@@ -458,6 +549,7 @@ impl ContactSimulator {
 
     /// Restores a state, time and contact configuration (rollback).
     pub fn restore(&mut self, state: State, time: f64, contact: ContactMask) {
+        self.end_wheels = None;
         self.state = state;
         self.time = time;
         self.mask = contact & ALL_ON;
@@ -484,6 +576,7 @@ impl ContactSimulator {
 
     /// Sets the contact configuration (bit i: wheel i + 1 on the road).
     pub fn set_contact(&mut self, contact: ContactMask) {
+        self.end_wheels = None;
         self.mask = contact & ALL_ON;
     }
 
@@ -512,6 +605,10 @@ impl ContactSimulator {
         let dt = h / n as f64;
         let per_dt = 1.0 / dt;
         let start = self.time;
+        if self.last_external != Some((*external, *slope)) {
+            self.end_wheels = None;
+            self.last_external = Some((*external, *slope));
+        }
         if self.sources[self.current].time != start {
             fill_sources(
                 &self.model,
@@ -643,7 +740,14 @@ impl ContactSimulator {
         let unit = dt / total as f64;
         let mut mask = self.mask;
         let mut x = self.state;
-        let mut wa = self.wheels_at(mask, &x, u0, du, 0.0);
+        // The last sub-step's end is this one's start: its wheels serve (the test sees them,
+        // never the dynamics) while the state has not been restored, the configuration is
+        // the same and the external inputs are those of the last step (the sources' values
+        // there agree with the hold's end value to rounding).
+        let mut wa = match &self.end_wheels {
+            Some((m, w)) if *m == mask => self.tyres.with_road_acceleration(w, du),
+            _ => self.wheels_at(mask, &x, u0, du, 0.0),
+        };
         let mut located = 0;
         let mut pos: u64 = 0;
         while pos < total {
@@ -672,6 +776,7 @@ impl ContactSimulator {
                 continue;
             }
             // Bisect: the bracket [lo, lo + 2^(finest - l)], its right end's state kept.
+            self.searches += 1;
             let (mut lo, mut x_lo, mut w_lo) = (pos, x, wa);
             let (mut x_hi, mut w_hi) = (xb, wb);
             for l in level + 1..=finest {
@@ -699,6 +804,7 @@ impl ContactSimulator {
         }
         self.state = x;
         self.mask = mask;
+        self.end_wheels = Some((mask, wa));
     }
 
     /// The inputs the outputs see: the inputs now with, at each wheel off the road, the force

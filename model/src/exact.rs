@@ -147,10 +147,31 @@ pub fn accumulate_columns<const N: usize>(
 impl Discretisation {
     /// Discretises `ẋ = A x + B u` with the sources `sources` over a step `h` > 0.
     pub fn new(a: &StateMatrix, b: &InputMatrix, sources: &HarmonicSources, h: f64) -> Self {
+        Self::from_exponential(h, &Self::exponential(a, b, sources, h))
+    }
+
+    /// The whole augmented exponential `exp(h · [[A, B·S, B, 0], [0, Ω, 0, 0], [0, 0, 0, I],
+    /// [0, 0, 0, 0]])` (its square is the one of `2h`: what [`crate::contact`] builds its
+    /// dyadic steps from).
+    pub(crate) fn exponential(
+        a: &StateMatrix,
+        b: &InputMatrix,
+        sources: &HarmonicSources,
+        h: f64,
+    ) -> DMatrix<f64> {
         assert!(
             h > 0.0 && h.is_finite(),
             "step length must be finite and > 0, got {h}"
         );
+        (Self::augmented(a, b, sources) * h).exp()
+    }
+
+    /// The augmented matrix `[[A, B·S, B, 0], [0, Ω, 0, 0], [0, 0, 0, I], [0, 0, 0, 0]]`.
+    pub(crate) fn augmented(
+        a: &StateMatrix,
+        b: &InputMatrix,
+        sources: &HarmonicSources,
+    ) -> DMatrix<f64> {
         let (n, m, k) = (STATE_COUNT, INPUT_COUNT, HARMONIC_COUNT);
         let size = n + k + 2 * m;
         let mut big = DMatrix::<f64>::zeros(size, size);
@@ -165,7 +186,13 @@ impl Discretisation {
         big[(n + 3, n + 2)] = -wd;
         big.view_mut((n + k, n + k + m), (m, m))
             .fill_with_identity();
-        let e = (big * h).exp();
+        big
+    }
+
+    /// The discretisation of step `h` from its augmented exponential `e`.
+    pub(crate) fn from_exponential(h: f64, e: &DMatrix<f64>) -> Self {
+        let (n, m, k) = (STATE_COUNT, INPUT_COUNT, HARMONIC_COUNT);
+        let size = n + k + 2 * m;
         let columns = (0..size)
             .map(|j| std::array::from_fn(|i| e[(i, j)]))
             .collect();
