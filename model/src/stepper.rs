@@ -8,6 +8,9 @@ use crate::state_space::{Input, State};
 use std::sync::Arc;
 
 /// The stepper a parameter set asks for.
+// One per run or FMU instance: its size does not matter, and both variants stay inline (no
+// indirection on the linear path).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Stepper {
     Linear(Simulator),

@@ -61,7 +61,7 @@ fn one_half_second_step_equals_500_steps_of_1_ms_through_lift_offs() {
         short.step_ok(k as f64 * 1e-3, 1e-3);
         let loads = short.get_reals(&totals()).unwrap();
         assert!(loads.iter().all(|&f| f >= 0.0), "a tyre pulls: {loads:?}");
-        let now = loads.iter().any(|&f| f == 0.0);
+        let now = loads.contains(&0.0);
         if now && !was_lifted {
             lifted += 1;
         }
