@@ -5,7 +5,7 @@
 use super::*;
 use crate::instance::{calculated_values, Run};
 use crate::serialization;
-use agrivib_model::Simulator;
+use agrivib_model::Stepper;
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Status {
@@ -144,8 +144,10 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
             let mut data = decoded.data;
             if let Some(r) = decoded.run {
                 let model = inst.model_for(&data.parameters)?;
-                let mut simulator = Simulator::new(model.clone());
-                simulator.restore(r.state, r.time);
+                let mut simulator = Stepper::new(model.clone());
+                // The bytes hold no contact configuration: with unilateral tyres it is the
+                // one the state and the restored inputs give.
+                simulator.resume(r.state, r.time, &data.inputs);
                 data.run = Some(Run {
                     simulator,
                     calculated: calculated_values(&model),
