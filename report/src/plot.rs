@@ -360,6 +360,7 @@ mod tests {
             vdv: None,
             mtvv: None,
             comfort: None,
+            iso2631: None,
             ride_band: RideBand {
                 low_hz: 0.5,
                 high_hz: 20.0,

@@ -339,6 +339,11 @@ pub struct Scenario {
     /// Return the histories; default not returned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_series: Option<TimeSeriesRequest>,
+    /// Daily exposure of the ISO 2631-1 / Directive 2002/44/EC health assessment, h, in
+    /// (0, 24]; default 8 h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(max = MAX_EXPOSURE_H), extend("exclusiveMinimum" = 0))]
+    pub exposure_h: Option<f64>,
 }
 
 pub(crate) const MOTOR_PHASES: [&str; 6] = [
@@ -422,6 +427,12 @@ impl Scenario {
         self.psd
             .max_frequency_hz
             .unwrap_or(self.sample_rate_hz / 2.0)
+    }
+
+    /// Daily exposure of the health assessment, h.
+    pub fn exposure_h(&self) -> f64 {
+        self.exposure_h
+            .unwrap_or(agrivib_model::analysis::iso2631::DEFAULT_EXPOSURE_H)
     }
 
     /// Rate of the returned time series, Hz.

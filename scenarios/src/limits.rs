@@ -52,6 +52,8 @@ pub const MAX_BLOCKS: usize = 2;
 pub const MAX_DESCRIPTION_CHARS: usize = 2000;
 /// Most scenarios one batch expands into.
 pub const MAX_BATCH: usize = 100;
+/// Longest daily exposure of the health assessment, h (a day).
+pub const MAX_EXPOSURE_H: f64 = 24.0;
 /// The ride band, Hz: where the body modes and the comfort weighting are; each channel
 /// reports its RMS and PSD maximum there (the paper's "maximum power" 0.85 against 0.6 is
 /// the maximum near 2 Hz, not a tone's).

@@ -4,6 +4,10 @@
 //! `null`, never NaN.
 
 use crate::document::{Kind, Method, Scenario, SeriesFormat};
+pub use agrivib_model::analysis::iso2631::{
+    ComfortAssessment, DirectiveVerdict, GoverningMethod, HealthAssessment, Iso2631Assessment,
+    ZonePosition,
+};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -138,6 +142,10 @@ pub struct ChannelResult {
     /// Spectral method only: the engine and motor tones, which have no density.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tones: Option<Vec<Tone>>,
+    /// Acceleration channels: the ISO 2631-1 assessment (governing method, comfort, health for
+    /// the scenario's `exposure_h`); see `agrivib_model::analysis::iso2631`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iso2631: Option<Iso2631Assessment>,
 }
 
 /// RMS and PSD maximum in the ride band (0.5–20 Hz).

@@ -29,8 +29,8 @@ use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
 use crate::series::time_series;
 use agrivib_model::analysis::{
-    band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
-    welch_psd_many_until, wk_weighting, Psd, WelchSettings,
+    assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
+    welch_psd_many_until, wk_weighting, Psd, WeightedMeasures, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
@@ -325,6 +325,17 @@ fn analyse_records(
         } else {
             None
         };
+        let duration_s = x.len() as f64 / fs;
+        let iso2631 = c.as_ref().map(|c| {
+            let measures = WeightedMeasures {
+                weighted_rms: c.weighted_rms,
+                weighted_peak: Some(c.peak),
+                mtvv: Some(c.mtvv),
+                vdv: Some(c.vdv),
+                duration_s,
+            };
+            assess(&measures, s.exposure_h())
+        });
         results.push(ChannelResult {
             unit: unit.to_string(),
             rms: rms(x),
@@ -338,6 +349,7 @@ fn analyse_records(
             psd: reported_psd(&psd, s.max_frequency_hz(), psd_settings),
             peaks: peaks(&psd),
             tones: None,
+            iso2631,
         });
         let statistics = (n + 1) as f64 / records.len() as f64;
         if !progress(WELCH + WEIGHTING + (1.0 - WELCH - WEIGHTING) * statistics) {
@@ -445,6 +457,16 @@ fn spectral_channels(
                 psd: reported_psd(&psd, s.max_frequency_hz(), settings),
                 peaks: peaks(&psd),
                 tones: Some(tone_list),
+                iso2631: weighted_rms.map(|a_w| {
+                    let measures = WeightedMeasures {
+                        weighted_rms: a_w,
+                        weighted_peak: None,
+                        mtvv: None,
+                        vdv: None,
+                        duration_s: s.analysed_samples() as f64 / fs,
+                    };
+                    assess(&measures, s.exposure_h())
+                }),
             },
         );
     }

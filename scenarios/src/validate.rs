@@ -147,6 +147,14 @@ impl Scenario {
                 format!(">= 0 and less than duration_s = {}", self.duration_s),
             )?;
         }
+        if let Some(v) = self.exposure_h {
+            check_range(
+                "exposure_h",
+                v,
+                v > 0.0 && v <= MAX_EXPOSURE_H,
+                format!("> 0 and <= {MAX_EXPOSURE_H} h (a daily exposure)"),
+            )?;
+        }
         self.check_sources()?;
         self.check_blocks()?;
         self.check_parameters()?;
@@ -310,6 +318,8 @@ impl Scenario {
     fn fill_defaults(&mut self) {
         let sources_on = self.kind == Kind::Compare;
         self.settle_s.get_or_insert(self.kind.default_settle_s());
+        self.exposure_h
+            .get_or_insert(agrivib_model::analysis::iso2631::DEFAULT_EXPOSURE_H);
         self.engine.on.get_or_insert(sources_on);
         self.motors.on.get_or_insert(sources_on);
         self.psd

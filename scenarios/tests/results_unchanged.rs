@@ -27,10 +27,17 @@ fn stored(name: &str) -> Value {
 
 /// Fields added to the results since they were stored, each checked by its own tests: the
 /// comparison leaves them out of the new result (and only them), so that every stored field
-/// must still be there with its value.
+/// must still be there with its value. Each is a path of member names from a run's result
+/// (or a compare side's, or a compare's own for `scenario.…`); `*` stands for every member
+/// (every channel).
 const ADDED_FIELDS: &[&str] = &[
     // issue 16: lift-off over the analysed time (scenarios/src/tests.rs)
     "lift_off",
+    // issue 12: the ISO 2631-1 assessment of each acceleration channel and the daily exposure
+    // it is made for (model/src/analysis/iso2631.rs tests, scenarios/src/tests.rs,
+    // tests/python/test_analysis_scipy.py)
+    "channels.*.iso2631",
+    "scenario.exposure_h",
 ];
 
 /// Removes every `timings` member (wall-clock, not a function of the scenario).
@@ -41,18 +48,35 @@ fn without_timings(v: &mut Value) {
     }
 }
 
-/// Removes the [`ADDED_FIELDS`] of the results (a run's, or a compare side's).
-fn without_added_fields(v: &mut Value) {
+/// Removes the member at `path` (names, `*` for every member); whether it was there.
+fn remove_path(v: &mut Value, path: &[&str]) -> bool {
+    let Value::Object(map) = v else { return false };
+    match path {
+        [] => false,
+        [last] => map.remove(*last).is_some(),
+        ["*", rest @ ..] => map
+            .values_mut()
+            .fold(false, |found, m| remove_path(m, rest) | found),
+        [name, rest @ ..] => map.get_mut(*name).is_some_and(|m| remove_path(m, rest)),
+    }
+}
+
+/// Removes the [`ADDED_FIELDS`] of the results (a run's, or a compare side's); whether any
+/// was there.
+fn without_added_fields(v: &mut Value) -> bool {
+    let mut found = false;
+    for field in ADDED_FIELDS {
+        let path: Vec<&str> = field.split('.').collect();
+        found |= remove_path(v, &path);
+    }
     if let Value::Object(map) = v {
-        for field in ADDED_FIELDS {
-            map.remove(*field);
-        }
         for side in ["coupled", "road_only"] {
             if let Some(side) = map.get_mut(side) {
-                without_added_fields(side);
+                found |= without_added_fields(side);
             }
         }
     }
+    found
 }
 
 fn compare(path: &str, before: &Value, now: &Value, scale: Option<f64>) -> Result<(), String> {
@@ -140,7 +164,7 @@ fn check(name: &str, request: Value) {
     without_timings(&mut now);
     without_timings(&mut before);
     assert!(
-        ADDED_FIELDS.iter().all(|f| before.get(*f).is_none()),
+        !without_added_fields(&mut before.clone()),
         "{name}: a stored result already has an added field"
     );
     without_added_fields(&mut now);

@@ -357,6 +357,9 @@ pub struct Comfort {
     /// Maximum transient vibration value: largest 1 s running RMS (linear integration) of the
     /// Wk-weighted acceleration, m/s².
     pub mtvv: f64,
+    /// Largest |Wk-weighted acceleration|, m/s² (the numerator of ISO 2631-1's crest factor,
+    /// 6.2.1).
+    pub peak: f64,
     /// ISO 2631-1 Annex C comfort reaction for `weighted_rms` (see `comfort_reaction`).
     pub reaction: &'static str,
 }
@@ -454,6 +457,7 @@ fn measures_of<I: Iterator<Item = f64>>(weighted: impl Fn() -> I, sample_rate_hz
         weighted_rms,
         vdv: (weighted().map(|v| (v * v) * (v * v)).sum::<f64>() / sample_rate_hz).powf(0.25),
         mtvv: mtvv_of(weighted(), sample_rate_hz),
+        peak: weighted().fold(0.0, |m: f64, v| m.max(v.abs())),
         reaction: comfort_reaction(weighted_rms),
     }
 }
