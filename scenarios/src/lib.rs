@@ -43,4 +43,6 @@ pub use run::run;
 pub use series::{channel_extract, time_series_columns, time_series_csv, TimeSeriesColumns};
 
 #[cfg(test)]
+mod ride_tests;
+#[cfg(test)]
 mod tests;

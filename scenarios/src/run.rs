@@ -29,8 +29,8 @@ use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
 use crate::series::time_series;
 use agrivib_model::analysis::{
-    assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
-    welch_psd_many_until, wk_weighting, Psd, WeightedMeasures, WelchSettings,
+    assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks,
+    rms, welch_psd_many_until, wk_weighting, Psd, WeightedMeasures, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};

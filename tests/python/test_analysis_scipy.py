@@ -210,3 +210,186 @@ def test_comfort_refuses_bad_sample_rate():
     status, out, err = run_example("comfort_cli", [0.0], np.zeros(10))
     assert status != 0
     assert "`sample_rate_hz` = 0" in err
+
+
+# ISO 2631-1 assessment (model/src/analysis/iso2631.rs), recomputed here from the weighted
+# signal that numpy gives (the FFT reference of test_weighted_signal_matches_numpy_fft).
+
+ANNEX_C = [  # (lower bound, label): the most severe band the value reaches
+    (2.0, "extremely uncomfortable"),
+    (1.25, "very uncomfortable"),
+    (0.8, "uncomfortable"),
+    (0.5, "fairly uncomfortable"),
+    (0.315, "a little uncomfortable"),
+]
+
+
+def annex_c(a):
+    if a > 2.0:
+        return "extremely uncomfortable"
+    for low, label in ANNEX_C[1:]:
+        if a >= low:
+            return label
+    return "not uncomfortable"
+
+
+def numpy_weighted(x, fs):
+    least = x.size + max(x.size, math.ceil(20.0 * fs))
+    length = min(
+        n
+        for n in (2**a * 3**b * 5**c for a in range(40) for b in range(26) for c in range(18))
+        if n >= least
+    )
+    h = wk(np.fft.rfftfreq(length, 1 / fs))
+    return np.fft.irfft(np.fft.rfft(x, length) * h, length)[: x.size]
+
+
+def reference_assessment(x, fs, exposure_h):
+    """The assessment as iso2631.rs documents it, from numpy's weighted signal."""
+    w = numpy_weighted(x, fs)
+    t = x.size / fs
+    a_w = np.sqrt(np.mean(w**2))
+    peak = np.max(np.abs(w))
+    m = int(round(fs))
+    running = np.convolve(np.concatenate([np.zeros(m), w**2]), np.ones(m), mode="valid")[1:] / m
+    mtvv = np.sqrt(running.max())
+    vdv = (np.sum(w**4) / fs) ** 0.25
+    crest, r_mtvv, r_vdv = peak / a_w, mtvv / a_w, vdv / (a_w * t**0.25)
+    sufficient = crest <= 9 and r_mtvv <= 1.5 and r_vdv <= 1.75
+    if sufficient:
+        method, value = "basic", a_w
+    elif r_mtvv / 1.5 >= r_vdv / 1.75:
+        method, value = "running_rms", mtvv
+    else:
+        method, value = "vibration_dose", vdv / (1.4 * t**0.25)
+    a8 = a_w * math.sqrt(exposure_h / 8)
+    vdv_exp = vdv * (exposure_h * 3600 / t) ** 0.25
+    zone = [0.45 * math.sqrt(8 / exposure_h), 0.9 * math.sqrt(8 / exposure_h)]
+
+    def verdict(v, action, limit):
+        return (
+            "above_limit_value"
+            if v > limit
+            else "above_action_value" if v > action else "below_action_value"
+        )
+
+    def position(v, low, high):
+        return "below" if v < low else "within" if v <= high else "above"
+
+    order = ["below_action_value", "above_action_value", "above_limit_value"]
+    v_a8, v_vdv = verdict(a8, 0.5, 1.15), verdict(vdv_exp, 9.1, 21.0)
+    return {
+        "numbers": {
+            "weighted_rms": a_w,
+            "weighted_peak": peak,
+            "crest_factor": crest,
+            "mtvv": mtvv,
+            "vdv": vdv,
+            "duration_s": t,
+            "mtvv_ratio": r_mtvv,
+            "vdv_ratio": r_vdv,
+            "rms_value": value,
+            "a8": a8,
+            "vdv_exposure": vdv_exp,
+            "zone_low": zone[0],
+            "zone_high": zone[1],
+        },
+        "basic_method_sufficient": bool(sufficient),
+        "governing_method": method,
+        "reaction": annex_c(value),
+        "basic_reaction": annex_c(a_w),
+        "caution_zone_position": position(a_w, *zone),
+        "vdv_caution_zone_position": position(vdv_exp, 8.5, 17.0),
+        "a8_verdict": v_a8,
+        "vdv_verdict": v_vdv,
+        "verdict": max(v_a8, v_vdv, key=order.index),
+    }
+
+
+def check_assessment(got, want, rtol):
+    n = want["numbers"]
+    h = got["health"]
+    flat = {
+        **{k: got[k] for k in n if k in got},
+        "rms_value": got["comfort"]["rms_value"],
+        "a8": h["a8"],
+        "vdv_exposure": h["vdv_exposure"],
+        "zone_low": h["caution_zone"][0],
+        "zone_high": h["caution_zone"][1],
+    }
+    for k, v in n.items():
+        assert_allclose(flat[k], v, rtol=rtol, err_msg=k)
+    for k in ["basic_method_sufficient", "governing_method"]:
+        assert got[k] == want[k], k
+    assert got["comfort"]["reaction"] == want["reaction"]
+    assert got["comfort"]["basic_reaction"] == want["basic_reaction"]
+    for k in [
+        "caution_zone_position",
+        "vdv_caution_zone_position",
+        "a8_verdict",
+        "vdv_verdict",
+        "verdict",
+    ]:
+        assert h[k] == want[k], k
+    assert (h["a8_action_value"], h["a8_limit_value"]) == (0.5, 1.15)
+    assert (h["vdv_action_value"], h["vdv_limit_value"]) == (9.1, 21.0)
+
+
+def shocks(fs, seconds, seed):
+    """Gaussian ride noise (0.25 m/s²) with three 5 Hz half-sine shocks of 6 m/s²."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(seconds * fs)) / fs
+    x = 0.25 * rng.standard_normal(t.size)
+    for start in (7.0, 23.5, 41.0):
+        inside = (t >= start) & (t < start + 0.1)
+        x[inside] += 6.0 * np.sin(2 * np.pi * 5.0 * (t[inside] - start))
+    return x
+
+
+@pytest.mark.parametrize(
+    "name, exposure_h, governing",
+    [("shocks", 2.5, "running_rms"), ("noise", 8.0, "basic"), ("shocks_long", 6.0, None)],
+)
+def test_iso2631_assessment_matches_numpy(name, exposure_h, governing):
+    """A synthetic signal: every number of the assessment against numpy's, every verdict."""
+    fs = 400.0
+    x = {
+        "shocks": lambda: shocks(fs, 60.0, 3),
+        "noise": lambda: 0.6 * np.random.default_rng(4).standard_normal(int(60 * fs)),
+        "shocks_long": lambda: shocks(fs, 120.0, 9) * 1.8,
+    }[name]()
+    status, out, err = run_example("comfort_cli", [fs, exposure_h], x)
+    assert status == 0, err
+    got = json.loads(out)["assessment"]
+    want = reference_assessment(x, fs, exposure_h)
+    check_assessment(got, want, rtol=1e-9)
+    if governing is not None:
+        assert got["governing_method"] == governing
+    if name == "shocks":
+        assert got["crest_factor"] > 9 and got["basic_method_sufficient"] is False
+
+
+def test_iso2631_assessment_of_the_block_test_preset():
+    """The paper's block test: the cab acceleration after the settle time, returned at the full
+    2560 Hz, assessed here; the result's assessment must be the same."""
+    overrides = {"outputs": ["a_cab"], "time_series": {"rate_hz": 2560, "format": "json"}}
+    done = subprocess.run(
+        [CARGO, "run", "--quiet", "--release", "-p", "agrivib", "--", "run"]
+        + ["--preset", "paper-two-block-10kmh", "--overrides", json.dumps(overrides)],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        timeout=1800,
+    )
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    fs = result["analysis"]["sample_rate_hz"]
+    skip = round(result["analysis"]["settle_s"] * fs)
+    x = np.array(result["time_series"]["channels"]["a_cab"])[skip:]
+    assert x.size == result["analysis"]["analysed_samples"]
+    exposure_h = result["scenario"]["exposure_h"]
+    assert exposure_h == 8.0
+    got = result["channels"]["a_cab"]["iso2631"]
+    check_assessment(got, reference_assessment(x, fs, exposure_h), rtol=1e-9)
+    # a block test: shocks, the basic method not sufficient
+    assert got["basic_method_sufficient"] is False

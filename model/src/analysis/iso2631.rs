@@ -363,3 +363,106 @@ fn health_of(m: &WeightedMeasures, exposure_h: f64) -> HealthAssessment {
         verdict: vdv_verdict.map_or(a8_verdict, |v| v.max(a8_verdict)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn measures(a_w: f64, peak: f64, mtvv: f64, vdv: f64, duration_s: f64) -> WeightedMeasures {
+        WeightedMeasures {
+            weighted_rms: a_w,
+            weighted_peak: Some(peak),
+            mtvv: Some(mtvv),
+            vdv: Some(vdv),
+            duration_s,
+        }
+    }
+
+    #[test]
+    fn a_steady_vibration_is_assessed_by_the_basic_method() {
+        // a steady vibration: crest factor √2, MTVV = a_w, VDV ratio 1.2 (below 1.75)
+        let t: f64 = 16.0;
+        let a = assess(
+            &measures(0.6, 0.6 * 2f64.sqrt(), 0.6, 0.6 * 1.2 * 2.0, t),
+            8.0,
+        );
+        assert_eq!(a.governing_method, GoverningMethod::Basic);
+        assert_eq!(a.basic_method_sufficient, Some(true));
+        assert!((a.vdv_ratio.unwrap() - 1.2).abs() < 1e-15);
+        assert_eq!(a.comfort.reaction, "fairly uncomfortable");
+        assert_eq!(a.comfort.rms_value, 0.6);
+        assert_eq!(a.health.a8, 0.6);
+        assert_eq!(a.health.caution_zone_position, ZonePosition::Within);
+        assert_eq!(a.health.a8_verdict, DirectiveVerdict::AboveActionValue);
+    }
+
+    #[test]
+    fn each_threshold_alone_makes_the_basic_method_insufficient() {
+        let t: f64 = 81.0; // T^¼ = 3
+                           // crest factor just above 9, ratios below theirs: the larger normalised ratio governs
+        let a = assess(&measures(1.0, 9.01, 1.2, 1.0 * 3.0 * 1.0, t), 8.0);
+        assert_eq!(a.basic_method_sufficient, Some(false));
+        assert_eq!(a.governing_method, GoverningMethod::RunningRms);
+        // exactly at the thresholds: still sufficient (the clauses say "above")
+        let a = assess(&measures(1.0, 9.0, 1.5, 1.75 * 3.0, t), 8.0);
+        assert_eq!(a.basic_method_sufficient, Some(true));
+        // the VDV ratio above 1.75 and further above its threshold than MTVV's
+        let a = assess(&measures(1.0, 5.0, 1.6, 2.1 * 3.0, t), 8.0);
+        assert_eq!(a.governing_method, GoverningMethod::VibrationDose);
+        // the reaction from VDV / (1.4 T^¼) = 6.3 / 4.2 = 1.5 m/s²
+        assert!((a.comfort.rms_value - 1.5).abs() < 1e-12);
+        assert_eq!(a.comfort.reaction, "very uncomfortable");
+        assert_eq!(a.comfort.basic_reaction, "uncomfortable");
+    }
+
+    #[test]
+    fn daily_exposure_scales_by_the_square_and_fourth_roots() {
+        let t = 3600.0;
+        let a = assess(&measures(1.0, 3.0, 1.1, 7.0, t), 2.0);
+        // A(8) = 1.0 √(2/8) = 0.5: at the action value, not above it
+        assert_eq!(a.health.a8, 0.5);
+        assert_eq!(a.health.a8_verdict, DirectiveVerdict::BelowActionValue);
+        // VDV_exp = 7 · 2^¼ = 8.32: below 9.1
+        let vdv_exp = a.health.vdv_exposure.unwrap();
+        assert!((vdv_exp - 7.0 * 2f64.powf(0.25)).abs() < 1e-12);
+        assert_eq!(
+            a.health.vdv_verdict,
+            Some(DirectiveVerdict::BelowActionValue)
+        );
+        assert_eq!(a.health.caution_zone, [0.9, 1.8]);
+        assert_eq!(a.health.caution_zone_position, ZonePosition::Within);
+        assert_eq!(
+            a.health.vdv_caution_zone_position,
+            Some(ZonePosition::Below)
+        );
+        // the worse verdict: the dose above its limit, A(8) above its action value
+        let a = assess(&measures(0.8, 3.0, 1.0, 25.0, 28800.0), 8.0);
+        assert_eq!(a.health.a8_verdict, DirectiveVerdict::AboveActionValue);
+        assert_eq!(
+            a.health.vdv_verdict,
+            Some(DirectiveVerdict::AboveLimitValue)
+        );
+        assert_eq!(a.health.verdict, DirectiveVerdict::AboveLimitValue);
+    }
+
+    #[test]
+    fn without_a_time_history_only_the_basic_method_and_a8_are_given() {
+        let m = WeightedMeasures {
+            weighted_rms: 1.2,
+            weighted_peak: None,
+            mtvv: None,
+            vdv: None,
+            duration_s: 100.0,
+        };
+        let a = assess(&m, 8.0);
+        assert_eq!(a.governing_method, GoverningMethod::Basic);
+        assert_eq!(a.basic_method_sufficient, None);
+        assert_eq!(
+            (a.crest_factor, a.mtvv_ratio, a.vdv_ratio),
+            (None, None, None)
+        );
+        assert_eq!(a.health.a8_verdict, DirectiveVerdict::AboveLimitValue);
+        assert_eq!(a.health.verdict, DirectiveVerdict::AboveLimitValue);
+        assert_eq!(a.health.vdv_exposure, None);
+    }
+}

@@ -1,0 +1,85 @@
+//! Tests of the ride-analysis additions of issue 12 in the engine: the `exposure_h` field and
+//! the ISO 2631-1 assessment in the results (its arithmetic is tested in
+//! `agrivib_model::analysis::iso2631` and against numpy in tests/python/test_analysis_scipy.py).
+
+use crate::*;
+use agrivib_model::analysis::iso2631::GoverningMethod;
+use serde_json::{json, Value};
+
+fn doc(extra: Value) -> Value {
+    let mut d = json!({"kind": "random_road", "duration_s": 6, "settle_s": 1,
+        "sample_rate_hz": 256, "outputs": ["a_cab", "F_tyre_1"]});
+    merge_patch(&mut d, &extra);
+    d
+}
+
+fn run_one(d: Value) -> RunResult {
+    let s = Scenario::from_value(&d).unwrap_or_else(|e| panic!("{d}: {e}"));
+    match run(&s, &mut |_| true).unwrap() {
+        ScenarioResult::Run(r) => *r,
+        ScenarioResult::Compare(_) => panic!("a single run"),
+    }
+}
+
+#[test]
+fn exposure_h_is_refused_outside_a_day_naming_the_field() {
+    for bad in [json!(0), json!(-1), json!(24.5)] {
+        let e = Scenario::from_value(&doc(json!({ "exposure_h": bad }))).unwrap_err();
+        assert_eq!(e.field, "exposure_h", "{bad}");
+        assert!(e.reason.contains("24 h"), "{}", e.reason);
+    }
+    let e = Scenario::from_value(&doc(json!({"exposure_h": "long"}))).unwrap_err();
+    assert_eq!(e.field, "exposure_h");
+}
+
+#[test]
+fn the_assessment_is_made_for_the_stated_exposure() {
+    let default = run_one(doc(json!({})));
+    assert_eq!(default.scenario.exposure_h, Some(8.0));
+    let two = run_one(doc(json!({"exposure_h": 2})));
+    let (a, b) = (
+        default.channels["a_cab"].iso2631.as_ref().unwrap(),
+        two.channels["a_cab"].iso2631.as_ref().unwrap(),
+    );
+    // the same record: the same measures, the exposure scaling A(8) by √(2/8) and VDV_exp by
+    // (2/8)^¼
+    assert_eq!(a.weighted_rms, b.weighted_rms);
+    assert_eq!(Some(a.weighted_rms), default.channels["a_cab"].weighted_rms);
+    assert_eq!(a.vdv, default.channels["a_cab"].vdv);
+    assert_eq!(a.mtvv, default.channels["a_cab"].mtvv);
+    assert!((b.health.a8 - a.health.a8 * 0.5).abs() <= 1e-15 * a.health.a8);
+    let (va, vb) = (
+        a.health.vdv_exposure.unwrap(),
+        b.health.vdv_exposure.unwrap(),
+    );
+    assert!((vb - va * 0.25f64.powf(0.25)).abs() <= 1e-12 * va);
+    assert_eq!(b.health.exposure_h, 2.0);
+    // a force channel has none
+    assert!(default.channels["F_tyre_1"].iso2631.is_none());
+}
+
+#[test]
+fn the_spectral_method_assesses_a_w_alone() {
+    let r = run_one(doc(json!({"method": "spectral", "duration_s": 20})));
+    let a = r.channels["a_cab"].iso2631.as_ref().unwrap();
+    assert_eq!(Some(a.weighted_rms), r.channels["a_cab"].weighted_rms);
+    assert_eq!(a.governing_method, GoverningMethod::Basic);
+    assert_eq!(a.basic_method_sufficient, None);
+    assert!(a.vdv.is_none() && a.health.vdv_verdict.is_none());
+}
+
+#[test]
+fn the_block_test_preset_is_not_assessed_by_the_basic_method() {
+    // the issue's case: a block test with a crest factor above 9 was graded from a_w
+    let s = ScenarioRequest::scenario_from(&json!({"preset": "paper-two-block-10kmh",
+        "overrides": {"outputs": ["a_cab"], "time_series": null}}))
+    .unwrap();
+    let ScenarioResult::Run(r) = run(&s, &mut |_| true).unwrap() else {
+        panic!("a run")
+    };
+    let a = r.channels["a_cab"].iso2631.as_ref().unwrap();
+    assert!(a.crest_factor.unwrap() > 9.0);
+    assert_eq!(a.basic_method_sufficient, Some(false));
+    assert_ne!(a.governing_method, GoverningMethod::Basic);
+    assert!(a.comfort.note.contains("6.2.1"), "{}", a.comfort.note);
+}
