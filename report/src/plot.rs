@@ -361,6 +361,7 @@ mod tests {
             mtvv: None,
             comfort: None,
             iso2631: None,
+            third_octave: None,
             ride_band: RideBand {
                 low_hz: 0.5,
                 high_hz: 20.0,

@@ -8,6 +8,7 @@ pub use agrivib_model::analysis::iso2631::{
     ComfortAssessment, DirectiveVerdict, GoverningMethod, HealthAssessment, Iso2631Assessment,
     ZonePosition,
 };
+pub use agrivib_model::analysis::octave::ThirdOctaveSpectrum;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -146,6 +147,12 @@ pub struct ChannelResult {
     /// the scenario's `exposure_h`); see `agrivib_model::analysis::iso2631`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub iso2631: Option<Iso2631Assessment>,
+    /// One-third-octave band powers (IEC 61260-1 base 10, 0.5 … 80 Hz or to Nyquist),
+    /// unweighted and, for acceleration channels, Wk-weighted; see
+    /// `agrivib_model::analysis::octave` (time method: the periodogram of the analysed record;
+    /// spectral method: the PSD bins times their width, plus the tones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub third_octave: Option<ThirdOctaveSpectrum>,
 }
 
 /// RMS and PSD maximum in the ride band (0.5–20 Hz).

@@ -83,3 +83,45 @@ fn the_block_test_preset_is_not_assessed_by_the_basic_method() {
     assert_ne!(a.governing_method, GoverningMethod::Basic);
     assert!(a.comfort.note.contains("6.2.1"), "{}", a.comfort.note);
 }
+
+#[test]
+fn every_channel_has_its_third_octave_spectrum_weighted_for_accelerations() {
+    let r = run_one(doc(json!({})));
+    let (a, f) = (
+        r.channels["a_cab"].third_octave.as_ref().unwrap(),
+        r.channels["F_tyre_1"].third_octave.as_ref().unwrap(),
+    );
+    // 256 Hz: every band, 0.5 … 80 Hz (upper edge 89.1 Hz ≤ the Nyquist 128 Hz)
+    assert_eq!(a.nominal_hz.first(), Some(&0.5));
+    assert_eq!(a.nominal_hz.last(), Some(&80.0));
+    assert!(a.weighted_power.is_some() && f.weighted_power.is_none());
+    let sum: f64 = a.power.iter().sum();
+    assert!((sum - a.total_power).abs() <= 1e-12 * sum);
+    // the bands hold no more than the record's variance
+    assert!(a.total_power <= r.channels["a_cab"].rms.powi(2));
+}
+
+#[test]
+fn the_spectral_third_octave_holds_the_psd_and_the_tones_in_its_range() {
+    let r = run_one(doc(json!({"method": "spectral", "duration_s": 20,
+        "engine": {"on": true}})));
+    let c = &r.channels["a_cab"];
+    let bands = c.third_octave.as_ref().unwrap();
+    let (lo, hi) = (bands.lower_hz[0], *bands.upper_hz.last().unwrap());
+    let df = c.psd.frequency_hz[1] - c.psd.frequency_hz[0];
+    // the reported PSD runs to Nyquist here (max_frequency_hz defaults to it)
+    let mut want: f64 = c
+        .psd
+        .frequency_hz
+        .iter()
+        .zip(&c.psd.density)
+        .filter(|(&f, _)| f >= lo && f < hi)
+        .map(|(_, d)| d * df)
+        .sum();
+    for t in c.tones.as_ref().unwrap() {
+        if t.frequency_hz >= lo && t.frequency_hz < hi {
+            want += t.power;
+        }
+    }
+    assert!((bands.total_power - want).abs() <= 1e-12 * want);
+}

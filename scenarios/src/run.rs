@@ -30,7 +30,8 @@ use crate::result::*;
 use crate::series::time_series;
 use agrivib_model::analysis::{
     assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks,
-    rms, welch_psd_many_until, wk_weighting, Psd, WeightedMeasures, WelchSettings,
+    rms, third_octave_of_lines, third_octave_spectrum, welch_psd_many_until, wk_weighting, Psd,
+    ThirdOctaveSpectrum, WeightedMeasures, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd, FrequencyResponse};
@@ -350,6 +351,7 @@ fn analyse_records(
             peaks: peaks(&psd),
             tones: None,
             iso2631,
+            third_octave: Some(third_octave_spectrum(x, fs, is_acceleration(unit))),
         });
         let statistics = (n + 1) as f64 / records.len() as f64;
         if !progress(WELCH + WEIGHTING + (1.0 - WELCH - WEIGHTING) * statistics) {
@@ -456,6 +458,7 @@ fn spectral_channels(
                 ride_band: ride_band(&psd, band_tone_power, true),
                 psd: reported_psd(&psd, s.max_frequency_hz(), settings),
                 peaks: peaks(&psd),
+                third_octave: Some(spectral_third_octave(&psd, &tone_list, fs, unit)),
                 tones: Some(tone_list),
                 iso2631: weighted_rms.map(|a_w| {
                     let measures = WeightedMeasures {
@@ -471,6 +474,23 @@ fn spectral_channels(
         );
     }
     Ok(results)
+}
+
+/// The spectral method's one-third-octave spectrum: each PSD bin's `density · Δf` and each
+/// tone's power as lines.
+fn spectral_third_octave(psd: &Psd, tones: &[Tone], fs: f64, unit: &str) -> ThirdOctaveSpectrum {
+    let df = psd.resolution_hz();
+    let (mut frequency_hz, mut power): (Vec<f64>, Vec<f64>) = psd
+        .frequency_hz
+        .iter()
+        .zip(&psd.density)
+        .map(|(&f, &d)| (f, d * df))
+        .unzip();
+    for tone in tones {
+        frequency_hz.push(tone.frequency_hz);
+        power.push(tone.power);
+    }
+    third_octave_of_lines(&frequency_hz, &power, fs, is_acceleration(unit))
 }
 
 /// Frequencies of the spectral method's response computed between two calls of `progress`

@@ -37,6 +37,9 @@ const ADDED_FIELDS: &[&str] = &[
     // it is made for (model/src/analysis/iso2631.rs tests, scenarios/src/tests.rs,
     // tests/python/test_analysis_scipy.py)
     "channels.*.iso2631",
+    // issue 12: one-third-octave band spectra (model/src/analysis/octave.rs tests,
+    // scenarios/src/ride_tests.rs, tests/python/test_analysis_scipy.py)
+    "channels.*.third_octave",
     "scenario.exposure_h",
 ];
 

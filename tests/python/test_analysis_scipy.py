@@ -393,3 +393,86 @@ def test_iso2631_assessment_of_the_block_test_preset():
     check_assessment(got, reference_assessment(x, fs, exposure_h), rtol=1e-9)
     # a block test: shocks, the basic method not sufficient
     assert got["basic_method_sufficient"] is False
+
+
+# One-third-octave band spectra (model/src/analysis/octave.rs).
+
+
+def iec_bands(fs):
+    """IEC 61260-1 base-10 bands 0.5 ... 80 Hz (x = -33 ... -11) below the Nyquist frequency."""
+    mids = 1000.0 * 10.0 ** (np.arange(-33, -10) / 10.0)
+    lower, upper = mids * 10 ** (-1 / 20), mids * 10 ** (1 / 20)
+    keep = upper <= fs / 2
+    return mids[keep], lower[keep], upper[keep]
+
+
+def band_limited_mean_square(x, fs, low, high, weight=None):
+    """Mean square of x about its mean between low and high Hz, by an unpadded FFT (a brick
+    wall filter and Parseval), optionally weighted by |weight(f)|^2."""
+    x = x - x.mean()
+    spectrum = np.fft.rfft(x)
+    f = np.fft.rfftfreq(x.size, 1 / fs)
+    power = 2 * np.abs(spectrum) ** 2 / x.size**2
+    power[0] /= 2
+    if x.size % 2 == 0:
+        power[-1] /= 2
+    if weight is not None:
+        power = power * np.abs(weight(f)) ** 2
+    inside = (f >= low) & (f < high)
+    return power[inside].sum()
+
+
+def rust_octave(x, fs):
+    status, out, err = run_example("octave_cli", [fs], x)
+    assert status == 0, err
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("fs, seconds", [(256.0, 120.0), (2560.0, 30.0), (100.0, 60.0)])
+def test_third_octave_bands_sum_to_the_band_limited_mean_square(fs, seconds):
+    """Red noise (a ride-like spectrum) plus a tone: the bands are IEC 61260's, and their
+    powers sum to the band-limited mean square (numpy, unpadded) within 1 %, weighted too."""
+    rng = np.random.default_rng(int(fs))
+    n = int(seconds * fs)
+    x = np.cumsum(rng.standard_normal(n)) * 0.05
+    x = x - np.convolve(x, np.ones(int(fs)) / int(fs), mode="same")  # remove the drift
+    x += 0.3 * np.sin(2 * np.pi * 6.3 * np.arange(n) / fs) + 0.2 * rng.standard_normal(n)
+    got = rust_octave(x, fs)
+    mids, lower, upper = iec_bands(fs)
+    assert_allclose(got["mid_hz"], mids, rtol=1e-12)
+    assert_allclose(got["lower_hz"], lower, rtol=1e-12)
+    assert_allclose(got["upper_hz"], upper, rtol=1e-12)
+    assert_allclose(np.sum(got["power"]), got["total_power"], rtol=1e-12)
+    want = band_limited_mean_square(x, fs, lower[0], upper[-1])
+    assert abs(got["total_power"] / want - 1) < 0.01, (got["total_power"], want)
+    want_w = band_limited_mean_square(x, fs, lower[0], upper[-1], weight=wk)
+    assert abs(got["weighted_total_power"] / want_w - 1) < 0.01
+    # the tone's band holds at least its A^2/2 = 0.045
+    band = int(np.argmin(np.abs(mids - 6.3)))
+    assert got["power"][band] > 0.045
+
+
+def test_third_octave_of_the_random_road_preset():
+    """The paper's random road: the result's cab spectrum against numpy's band-limited mean
+    square of the analysed record (returned at the full rate), within 1 %."""
+    overrides = {"outputs": ["a_cab"], "time_series": {"rate_hz": 2560, "format": "json"}}
+    done = subprocess.run(
+        [CARGO, "run", "--quiet", "--release", "-p", "agrivib", "--", "run"]
+        + ["--preset", "paper-random-road-d-30kmh-road-only", "--overrides", json.dumps(overrides)],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        timeout=1800,
+    )
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    fs = result["analysis"]["sample_rate_hz"]
+    skip = round(result["analysis"]["settle_s"] * fs)
+    x = np.array(result["time_series"]["channels"]["a_cab"])[skip:]
+    got = result["channels"]["a_cab"]["third_octave"]
+    assert got["nominal_hz"][0] == 0.5 and got["nominal_hz"][-1] == 80.0
+    _, lower, upper = iec_bands(fs)
+    want = band_limited_mean_square(x, fs, lower[0], upper[-1])
+    assert abs(got["total_power"] / want - 1) < 0.01
+    want_w = band_limited_mean_square(x, fs, lower[0], upper[-1], weight=wk)
+    assert abs(got["weighted_total_power"] / want_w - 1) < 0.01

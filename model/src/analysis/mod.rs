@@ -7,17 +7,20 @@
 //!
 //! One submodule a concern, all re-exported here so that paths stay `analysis::welch_psd`:
 //! [`stats`] (RMS, VDV, MTVV), [`welch`] (PSD, band power), [`peaks`], [`weighting`] (Wk and
-//! the comfort measures), [`iso2631`] (the assessment: governing method, comfort, health) and
+//! the comfort measures), [`iso2631`] (the assessment: governing method, comfort, health), [`octave`] (1/3-octave
+//! band spectra) and
 //! [`fft`] (the FFT plans and Wk weights shared by all of them).
 
 pub mod fft;
 pub mod iso2631;
+pub mod octave;
 pub mod peaks;
 pub mod stats;
 pub mod weighting;
 pub mod welch;
 
 pub use iso2631::{assess, Iso2631Assessment, WeightedMeasures};
+pub use octave::{third_octave_of_lines, third_octave_spectrum, ThirdOctaveSpectrum};
 pub use peaks::*;
 pub use stats::*;
 pub use weighting::*;

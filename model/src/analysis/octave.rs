@@ -1,0 +1,191 @@
+//! One-third-octave band spectra (IEC 61260-1:2014, base 10) of a signal, unweighted and
+//! ISO 2631-1 Wk-weighted.
+//!
+//! Bands: mid-band frequencies `f_m = 1000 · 10^(x/10)` Hz for whole x, edges `f_m ·
+//! 10^(∓1/20)`, from the 0.5 Hz band (x = -33, 0.501 Hz exact) to the 80 Hz band (x = -11,
+//! 79.4 Hz), the range of ISO 2631-1 for health and comfort, keeping only the bands whose upper
+//! edge is at or below the Nyquist frequency.
+//!
+//! Band powers of a record are found from its periodogram: the mean is removed (the
+//! band-limited r.m.s. of a fluctuation), the record zero-padded to the fast transform length
+//! `L = fast_fft_length(n)` ≥ n and transformed; the one-sided bin power is `c |X_k|² / (n L)`
+//! (c = 2, but 1 at DC and at the Nyquist bin of even L), so that by Parseval the bins sum to
+//! the record's mean square about its mean. A band's power is the sum of the bins at
+//! `k fs / L` in `[lower, upper)`; the bands together hold the power of the record between the
+//! first band's lower and the last band's upper edge (a brick-wall band-limited r.m.s.²), up to
+//! the spectral leakage of the padding across the two outer edges. The weighted powers
+//! multiply each bin by `|Wk(k fs / L)|²`.
+
+use super::fft::{self, fast_fft_length};
+use super::wk_weighting;
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+/// Band number x of the lowest band (0.5 Hz nominal).
+pub const LOWEST_BAND: i32 = -33;
+/// Band number x of the highest band (80 Hz nominal).
+pub const HIGHEST_BAND: i32 = -11;
+
+/// The IEC 61260-1 nominal mid-band frequencies of the bands -33 … -11, Hz.
+const NOMINAL_HZ: [f64; 23] = [
+    0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0,
+    25.0, 31.5, 40.0, 50.0, 63.0, 80.0,
+];
+
+/// A one-third-octave spectrum: per band its frequencies and power.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct ThirdOctaveSpectrum {
+    /// IEC 61260-1 nominal mid-band frequency of each band, Hz (0.5, 0.63, 0.8 … 80).
+    pub nominal_hz: Vec<f64>,
+    /// Exact mid-band frequency `1000 · 10^(x/10)`, Hz.
+    pub mid_hz: Vec<f64>,
+    /// Lower band edge `mid · 10^(-1/20)`, Hz.
+    pub lower_hz: Vec<f64>,
+    /// Upper band edge `mid · 10^(1/20)`, Hz.
+    pub upper_hz: Vec<f64>,
+    /// Power in each band (mean square, unit²).
+    pub power: Vec<f64>,
+    /// Power of the Wk-weighted signal in each band, unit² (acceleration channels).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weighted_power: Option<Vec<f64>>,
+    /// Σ power: the band-limited mean square from the first band's lower to the last band's
+    /// upper edge, unit².
+    pub total_power: f64,
+    /// Σ weighted_power, unit² (acceleration channels).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weighted_total_power: Option<f64>,
+}
+
+/// The bands (x, mid, lower, upper) up to the Nyquist frequency `sample_rate_hz / 2`.
+pub fn third_octave_bands(sample_rate_hz: f64) -> Vec<(i32, f64, f64, f64)> {
+    let half = 10f64.powf(1.0 / 20.0);
+    (LOWEST_BAND..=HIGHEST_BAND)
+        .map(|x| {
+            let mid = 1000.0 * 10f64.powf(x as f64 / 10.0);
+            (x, mid, mid / half, mid * half)
+        })
+        .filter(|&(_, _, _, upper)| upper <= sample_rate_hz / 2.0)
+        .collect()
+}
+
+/// The spectrum of a line spectrum: `power[k]` (unit²) at `frequency_hz[k]`, summed into the
+/// bands of `sample_rate_hz`; weighted too when `weighted`.
+pub fn third_octave_of_lines(
+    frequency_hz: &[f64],
+    power: &[f64],
+    sample_rate_hz: f64,
+    weighted: bool,
+) -> ThirdOctaveSpectrum {
+    let bands = third_octave_bands(sample_rate_hz);
+    let mut plain = vec![0.0; bands.len()];
+    let mut weighted_power = vec![0.0; bands.len()];
+    for (&f, &p) in frequency_hz.iter().zip(power) {
+        // the band holding f: lower ≤ f < upper
+        if let Some(b) = bands.iter().position(|&(_, _, lo, hi)| f >= lo && f < hi) {
+            plain[b] += p;
+            if weighted {
+                weighted_power[b] += wk_weighting(f).norm_sqr() * p;
+            }
+        }
+    }
+    ThirdOctaveSpectrum {
+        nominal_hz: bands
+            .iter()
+            .map(|&(x, ..)| NOMINAL_HZ[(x - LOWEST_BAND) as usize])
+            .collect(),
+        mid_hz: bands.iter().map(|b| b.1).collect(),
+        lower_hz: bands.iter().map(|b| b.2).collect(),
+        upper_hz: bands.iter().map(|b| b.3).collect(),
+        total_power: plain.iter().sum(),
+        power: plain,
+        weighted_total_power: weighted.then(|| weighted_power.iter().sum()),
+        weighted_power: weighted.then_some(weighted_power),
+    }
+}
+
+/// The one-sided periodogram bin powers of `x` about its mean (unit², summing to the mean
+/// square about the mean) and their frequencies, Hz, on the padded length of the module doc.
+pub fn periodogram_powers(x: &[f64], sample_rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len();
+    if n == 0 {
+        return (Vec::new(), Vec::new());
+    }
+    let len = fast_fft_length(n);
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let mut buffer: Vec<Complex64> = x
+        .iter()
+        .map(|&v| Complex64::new(v - mean, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(len)
+        .collect();
+    fft::forward(len).process(&mut buffer);
+    let scale = 1.0 / (n as f64 * len as f64);
+    let bins = len / 2 + 1;
+    let powers = (0..bins)
+        .map(|k| {
+            let one_sided = if k == 0 || (len % 2 == 0 && k == len / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            one_sided * buffer[k].norm_sqr() * scale
+        })
+        .collect();
+    let frequencies = (0..bins)
+        .map(|k| k as f64 * sample_rate_hz / len as f64)
+        .collect();
+    (frequencies, powers)
+}
+
+/// The one-third-octave spectrum of the record `x` sampled at `sample_rate_hz` (see the module
+/// doc); weighted too when `weighted` (an acceleration, m/s²).
+pub fn third_octave_spectrum(
+    x: &[f64],
+    sample_rate_hz: f64,
+    weighted: bool,
+) -> ThirdOctaveSpectrum {
+    let (frequencies, powers) = periodogram_powers(x, sample_rate_hz);
+    third_octave_of_lines(&frequencies, &powers, sample_rate_hz, weighted)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bands_are_iec_61260_base_ten_from_0_5_to_80_hz() {
+        let b = third_octave_bands(2560.0);
+        assert_eq!(b.len(), 23);
+        assert!((b[0].1 - 0.501187).abs() < 1e-6 && (b[22].1 - 79.4328).abs() < 1e-4);
+        // contiguous: each upper edge is the next lower edge
+        for w in b.windows(2) {
+            assert!((w[0].3 - w[1].2).abs() < 1e-12 * w[1].2);
+        }
+        // only bands below the Nyquist frequency: at 100 Hz, up to the 40 Hz band (44.7 Hz)
+        let b = third_octave_bands(100.0);
+        assert_eq!(b.last().unwrap().1.round(), 40.0);
+    }
+
+    #[test]
+    fn a_tone_falls_into_its_band_and_the_bins_sum_to_the_variance() {
+        let fs = 256.0;
+        // 5120 samples: 200 whole periods, a fast length itself (no padding, no leakage)
+        let x: Vec<f64> = (0..5120)
+            .map(|i| 3.0 + 2.0 * (2.0 * std::f64::consts::PI * 10.0 * i as f64 / fs).sin())
+            .collect();
+        let (_, p) = periodogram_powers(&x, fs);
+        let mean = x.iter().sum::<f64>() / x.len() as f64;
+        let variance = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64;
+        assert!((p.iter().sum::<f64>() - variance).abs() < 1e-12 * variance);
+        let s = third_octave_spectrum(&x, fs, true);
+        let band = s.nominal_hz.iter().position(|&f| f == 10.0).unwrap();
+        // A²/2 = 2 in the 10 Hz band, all of it
+        assert!((s.power[band] - 2.0).abs() < 1e-9, "{}", s.power[band]);
+        assert!((s.total_power - 2.0).abs() < 1e-9);
+        let w = s.weighted_power.as_ref().unwrap()[band];
+        let wk2 = wk_weighting(10.0).norm_sqr();
+        assert!((w / s.power[band] - wk2).abs() < 1e-9 * wk2);
+    }
+}
