@@ -6,5 +6,6 @@ pub mod chart;
 mod error;
 pub mod paper;
 pub mod plot;
+mod plot_octave;
 
 pub use error::ReportError;

@@ -12,11 +12,19 @@
 //! 3. PSD, log density against log frequency: the road's decades and the small tones, which
 //!    the linear view flattens. Eight decades below the maximum are shown.
 //!
+//! 4. One-third-octave band r.m.s., unweighted and Wk-weighted, with the Wk curve, when the
+//!    result has the bands ([`crate::plot_octave`]).
+//!
+//! The legend gives each side's statistics and, for an acceleration, its ISO 2631-1
+//! assessment (a_w, VDV, the governing method, the comfort reaction, A(8) and the verdict).
+//!
 //! A `compare` result draws its coupled and road-only sides over each other, with each side's
 //! RMS in the legend. Spectral tones (no density) are drawn as vertical marks in both PSDs,
 //! labelled in the linear one.
 
 use crate::chart::{self, Axis, Chart, Mark, Series, Shade};
+use crate::plot_octave::octave_panel;
+use agrivib_scenarios::result::{DirectiveVerdict, GoverningMethod, Iso2631Assessment};
 use agrivib_scenarios::{
     time_series_columns, ChannelResult, Kind, Method, PsdSettings, RunResult, ScenarioResult,
 };
@@ -80,12 +88,74 @@ pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
             (COLOURS[i], line)
         })
         .collect();
-    let panels = [
+    let mut legend = legend;
+    for (i, s) in sides.iter().enumerate() {
+        if let Some(a) = &s.channel.iso2631 {
+            for line in assessment_lines(s.label, a) {
+                legend.push((COLOURS[i], line));
+            }
+        }
+    }
+    let mut panels = vec![
         time_panel(&sides, channel, unit),
         psd_panel(&sides, unit, false),
         psd_panel(&sides, unit, true),
     ];
+    let spectra: Vec<(String, &'static str, _)> = sides
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let prefix = if s.label.is_empty() {
+                String::new()
+            } else {
+                format!("{}: ", s.label)
+            };
+            (prefix, COLOURS[i], s.channel.third_octave.as_ref())
+        })
+        .collect();
+    if let Some(panel) = octave_panel(&spectra, unit, WIDTH, PANEL_HEIGHT) {
+        panels.push(panel);
+    }
     Some(chart::stack(&panels, &title, &legend))
+}
+
+/// The ISO 2631-1 assessment for the legend, two lines: a_w, VDV, the governing method and
+/// the comfort reaction; the daily exposure, A(8) and the health verdict.
+fn assessment_lines(label: &str, a: &Iso2631Assessment) -> [String; 2] {
+    let name = if label.is_empty() {
+        String::new()
+    } else {
+        format!("{label}: ")
+    };
+    let method = match a.governing_method {
+        GoverningMethod::Basic => "a_w",
+        GoverningMethod::RunningRms => "MTVV",
+        GoverningMethod::VibrationDose => "VDV",
+    };
+    let verdict = match a.health.verdict {
+        DirectiveVerdict::BelowActionValue => "below the action value",
+        DirectiveVerdict::AboveActionValue => "above the action value",
+        DirectiveVerdict::AboveLimitValue => "above the limit value",
+    };
+    let vdv_exposure = match a.health.vdv_exposure {
+        Some(v) => format!(", VDV {} m/s^1.75", number(Some(v))),
+        None => String::new(),
+    };
+    [
+        format!(
+            "{name}ISO 2631-1: a_w {} m/s², crest factor {}, VDV {} m/s^1.75; by {method}: {}",
+            number(Some(a.weighted_rms)),
+            number(a.crest_factor),
+            number(a.vdv),
+            a.comfort.reaction,
+        ),
+        format!(
+            "{name}health, {} h a day: A(8) {} m/s²{vdv_exposure}: {verdict} (Directive \
+             2002/44/EC)",
+            number(Some(a.health.exposure_h)),
+            number(Some(a.health.a8)),
+        ),
+    ]
 }
 
 /// The names the documents use.
@@ -518,6 +588,37 @@ mod tests {
         });
         let svg = |r: RunResult| channel_svg(&ScenarioResult::Run(Box::new(r)), "a_cab");
         assert_eq!(svg(csv), svg(json));
+    }
+
+    #[test]
+    fn the_octave_panel_and_the_assessment_are_drawn_when_the_result_has_them() {
+        let doc = serde_json::json!({"kind": "random_road", "duration_s": 6, "settle_s": 1,
+            "sample_rate_hz": 256, "outputs": ["a_cab", "F_tyre_1"], "exposure_h": 2});
+        let s = agrivib_scenarios::Scenario::from_value(&doc).unwrap();
+        let r = agrivib_scenarios::run(&s, &mut |_| true).unwrap();
+        let svg = channel_svg(&r, "a_cab").unwrap();
+        assert!(svg.contains("1/3-octave band r.m.s."));
+        let mut without = r.clone();
+        if let ScenarioResult::Run(run) = &mut without {
+            for c in run.channels.values_mut() {
+                (c.third_octave, c.iso2631) = (None, None);
+            }
+        }
+        let lines = |svg: &str| svg.matches("<polyline").count();
+        let before = channel_svg(&without, "a_cab").unwrap();
+        assert!(!before.contains("1/3-octave") && !before.contains("ISO 2631-1"));
+        // the two staircases and the Wk curve, and their three legend samples
+        assert_eq!(lines(&svg), lines(&before) + 6);
+        assert!(svg.contains("unweighted, m/s²") && svg.contains("Wk-weighted, m/s²"));
+        assert!(svg.contains("ISO 2631-1: a_w "));
+        assert!(svg.contains("health, 2 h a day: A(8) "));
+        // a force: its bands and the Wk curve (and legend samples), no weighting, no assessment
+        let svg = channel_svg(&r, "F_tyre_1").unwrap();
+        assert_eq!(
+            lines(&svg),
+            lines(&channel_svg(&without, "F_tyre_1").unwrap()) + 4
+        );
+        assert!(!svg.contains("Wk-weighted") && !svg.contains("ISO 2631-1"));
     }
 
     #[test]
