@@ -11,6 +11,7 @@
 //! band spectra) and
 //! [`fft`] (the FFT plans and Wk weights shared by all of them).
 
+pub mod decimate;
 pub mod fft;
 pub mod iso2631;
 pub mod octave;
