@@ -460,6 +460,7 @@ mod tests {
             format: SeriesFormat::Json,
             rate_hz: 10.0,
             decimation: 1,
+            filter: None,
             start_s: 0.0,
             samples: 5,
             channels: Some(BTreeMap::from([(
@@ -494,6 +495,7 @@ mod tests {
             channels: BTreeMap::from([("a_cab".to_string(), channel)]),
             time_series,
             lift_off: None,
+            warnings: Vec::new(),
         }
     }
 

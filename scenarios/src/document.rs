@@ -17,6 +17,8 @@ use std::collections::BTreeMap;
 
 /// km/h per m/s.
 pub(crate) const KMH_PER_MS: f64 = 3.6;
+/// The default PSD range runs to this many times the highest tone that is on.
+pub const TONE_MARGIN: f64 = 1.25;
 
 /// What is run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -266,17 +268,36 @@ pub enum SeriesFormat {
     Csv,
 }
 
+/// How a decimated time series is filtered before every k-th sample is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SeriesFilter {
+    /// The Kaiser-window FIR anti-aliasing low-pass of `agrivib_model::analysis::decimate`:
+    /// passband to 0.8 of the new Nyquist frequency, at least 80 dB down at and above it,
+    /// zero phase.
+    #[default]
+    Kaiser,
+    /// No filter: every k-th sample as simulated (what the presets keep, as their results
+    /// were first published; content above the new Nyquist frequency aliases).
+    None,
+}
+
 /// A request for the histories, decimated to `rate_hz`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSeriesRequest {
     /// Rate of the returned series, Hz; `sample_rate_hz / rate_hz` must be a whole number
-    /// (every k-th sample is kept, without filtering). Default `sample_rate_hz`.
+    /// k (every k-th sample is kept, after the `filter`). Default `sample_rate_hz`
+    /// (`block_test` without a request: the highest such rate up to 512 Hz that keeps the
+    /// series within a quarter of the time-series limit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub rate_hz: Option<f64>,
     #[serde(default)]
     pub format: SeriesFormat,
+    /// Anti-aliasing filter applied when k > 1; default `kaiser`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<SeriesFilter>,
 }
 
 /// A scenario: what to run, on which road, with which sources, and what to report. Every
@@ -422,11 +443,27 @@ impl Scenario {
         self.settle_s.unwrap_or(self.kind.default_settle_s())
     }
 
-    /// Highest PSD frequency reported, Hz.
+    /// Highest PSD frequency reported, Hz: as given, else the highest tone that is on × 1.25
+    /// or the ride band's upper edge, whichever is higher, at most the Nyquist frequency.
     pub fn max_frequency_hz(&self) -> f64 {
         self.psd
             .max_frequency_hz
-            .unwrap_or(self.sample_rate_hz / 2.0)
+            .unwrap_or_else(|| self.default_max_frequency_hz())
+    }
+
+    /// The default of `psd.max_frequency_hz`, Hz (see [`Scenario::max_frequency_hz`]).
+    pub fn default_max_frequency_hz(&self) -> f64 {
+        let p = self.model_parameters();
+        let tones = [
+            (self.engine_on(), p.engine_frequency()),
+            (self.motors_on(), p.motor_frequency()),
+        ];
+        let highest = tones
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|&(_, f)| TONE_MARGIN * f)
+            .fold(RIDE_BAND_HZ.1, f64::max);
+        highest.min(self.sample_rate_hz / 2.0)
     }
 
     /// Daily exposure of the health assessment, h.

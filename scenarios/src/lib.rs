@@ -27,7 +27,7 @@ pub mod series;
 mod validate;
 
 pub use document::{
-    Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFormat,
+    Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFilter, SeriesFormat,
     TimeSeriesRequest,
 };
 pub use error::{parse_json, FieldError, RunError};

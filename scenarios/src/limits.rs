@@ -52,6 +52,8 @@ pub const MAX_BLOCKS: usize = 2;
 pub const MAX_DESCRIPTION_CHARS: usize = 2000;
 /// Most scenarios one batch expands into.
 pub const MAX_BATCH: usize = 100;
+/// Highest rate of a block test's default time series, Hz.
+pub const BLOCK_TEST_SERIES_RATE_HZ: f64 = 512.0;
 /// Longest daily exposure of the health assessment, h (a day).
 pub const MAX_EXPOSURE_H: f64 = 24.0;
 /// The ride band, Hz: where the body modes and the comfort weighting are; each channel
@@ -245,9 +247,13 @@ mod tests {
         // The paper's 1600 s averaging with its four outputs fits, as the docs say.
         let paper = work(json!({"kind": "random_road", "duration_s": 1610}));
         assert!((10.0..MAX_JOB_CPU_S).contains(&paper.cpu_s), "{paper:?}");
-        // A compare is two runs.
-        let one = work(json!({"kind": "random_road", "duration_s": 100, "engine": {"on": true}}));
-        let both = work(json!({"kind": "compare", "duration_s": 100}));
+        // A compare is two runs (of the same PSD range: the default range follows the tones).
+        let psd = json!({"max_frequency_hz": 1280});
+        let one = work(
+            json!({"kind": "random_road", "duration_s": 100, "engine": {"on": true},
+            "motors": {"on": true}, "psd": psd}),
+        );
+        let both = work(json!({"kind": "compare", "duration_s": 100, "psd": psd}));
         assert!(
             (both.cpu_s - 2.0 * one.cpu_s).abs() < 1e-9 * both.cpu_s,
             "{one:?} {both:?}"

@@ -45,6 +45,10 @@ pub struct RunResult {
     /// method; the spectral method has no time history and leaves it out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift_off: Option<LiftOff>,
+    /// What a reader of the numbers must know (a block the run ends before an axle reaches, a
+    /// block passed inside the settle time, lift-off); absent when there is nothing to say.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Lift-off over the analysed time: a wheel is off the ground at a sample where its total
@@ -232,7 +236,8 @@ pub struct Tone {
     pub power: f64,
 }
 
-/// The histories, decimated (every `decimation`-th sample from rest, without filtering).
+/// The histories, decimated: every `decimation`-th sample from rest, after the anti-aliasing
+/// `filter` when there is one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSeries {
@@ -240,6 +245,10 @@ pub struct TimeSeries {
     /// Hz; sample i is at `i / rate_hz` from rest, the settle time included.
     pub rate_hz: f64,
     pub decimation: usize,
+    /// The anti-aliasing low-pass the series went through (absent: none, every k-th sample as
+    /// simulated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<DecimationFilter>,
     pub start_s: f64,
     pub samples: usize,
     /// `json` format: one array per channel.
@@ -248,6 +257,28 @@ pub struct TimeSeries {
     /// `csv` format: `time_s,<outputs>` and one line per sample.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub csv: Option<String>,
+}
+
+/// The anti-aliasing low-pass of a decimated series (`agrivib_model::analysis::decimate`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DecimationFilter {
+    /// Always `kaiser_fir`: linear-phase FIR, Kaiser window, applied zero-phase.
+    pub kind: String,
+    pub taps: usize,
+    /// Kaiser β.
+    pub beta: f64,
+    /// Gain 1 within the ripple up to here, Hz (0.8 of the new Nyquist frequency).
+    pub passband_edge_hz: f64,
+    /// −6 dB point, Hz.
+    pub cutoff_hz: f64,
+    /// The new Nyquist frequency `rate_hz / 2`, Hz: from here up at least
+    /// `stopband_attenuation_db` down.
+    pub stopband_edge_hz: f64,
+    /// dB (80).
+    pub stopband_attenuation_db: f64,
+    /// The filter's attenuation at the new Nyquist frequency itself, dB.
+    pub attenuation_at_nyquist_db: f64,
 }
 
 /// The result of a `compare`: both sides and their ratio.

@@ -2,6 +2,7 @@
 //! the ISO 2631-1 assessment in the results (its arithmetic is tested in
 //! `agrivib_model::analysis::iso2631` and against numpy in tests/python/test_analysis_scipy.py).
 
+use crate::document::SeriesFilter;
 use crate::*;
 use agrivib_model::analysis::iso2631::GoverningMethod;
 use serde_json::{json, Value};
@@ -104,12 +105,12 @@ fn every_channel_has_its_third_octave_spectrum_weighted_for_accelerations() {
 #[test]
 fn the_spectral_third_octave_holds_the_psd_and_the_tones_in_its_range() {
     let r = run_one(doc(json!({"method": "spectral", "duration_s": 20,
-        "engine": {"on": true}})));
+        "engine": {"on": true}, "psd": {"max_frequency_hz": 128}})));
     let c = &r.channels["a_cab"];
     let bands = c.third_octave.as_ref().unwrap();
     let (lo, hi) = (bands.lower_hz[0], *bands.upper_hz.last().unwrap());
     let df = c.psd.frequency_hz[1] - c.psd.frequency_hz[0];
-    // the reported PSD runs to Nyquist here (max_frequency_hz defaults to it)
+    // the reported PSD runs to Nyquist here, past the last band
     let mut want: f64 = c
         .psd
         .frequency_hz
@@ -124,4 +125,105 @@ fn the_spectral_third_octave_holds_the_psd_and_the_tones_in_its_range() {
         }
     }
     assert!((bands.total_power - want).abs() <= 1e-12 * want);
+}
+
+fn block_doc(extra: Value) -> Value {
+    let mut d = json!({"kind": "block_test", "duration_s": 6, "sample_rate_hz": 2560,
+        "speed_kmh": 10, "grade": "none", "blocks": [{"height": 0.03, "position": 2.0}], "outputs": ["a_cab"]});
+    merge_patch(&mut d, &extra);
+    d
+}
+
+#[test]
+fn a_block_test_returns_its_history_by_default_through_the_anti_aliasing_filter() {
+    let r = run_one(block_doc(json!({})));
+    let ts = r
+        .time_series
+        .as_ref()
+        .expect("a block test's history by default");
+    assert_eq!((ts.rate_hz, ts.decimation), (512.0, 5));
+    let request = r.scenario.time_series.as_ref().unwrap();
+    assert_eq!(request.filter, Some(SeriesFilter::Kaiser));
+    let f = ts.filter.as_ref().unwrap();
+    assert_eq!(f.kind, "kaiser_fir");
+    assert_eq!((f.stopband_edge_hz, f.passband_edge_hz), (256.0, 204.8));
+    assert!(f.attenuation_at_nyquist_db >= 80.0, "{f:?}");
+    // the filtered series is the decimator's output of the full-rate history
+    let full = run_one(block_doc(json!({"time_series": {"rate_hz": 2560}})));
+    let all = &full
+        .time_series
+        .as_ref()
+        .unwrap()
+        .channels
+        .as_ref()
+        .unwrap()["a_cab"];
+    assert!(
+        full.time_series.as_ref().unwrap().filter.is_none(),
+        "k = 1: no filter"
+    );
+    let want = agrivib_model::analysis::decimate::Decimator::new(5).apply(all);
+    assert_eq!(ts.channels.as_ref().unwrap()["a_cab"], want);
+    // and asked for, unfiltered: every fifth sample
+    let raw = run_one(block_doc(
+        json!({"time_series": {"rate_hz": 512, "filter": "none"}}),
+    ));
+    let every_fifth: Vec<f64> = all.iter().step_by(5).copied().collect();
+    assert_eq!(
+        raw.time_series.as_ref().unwrap().channels.as_ref().unwrap()["a_cab"],
+        every_fifth
+    );
+    assert!(raw.time_series.as_ref().unwrap().filter.is_none());
+}
+
+#[test]
+fn the_psd_range_defaults_to_the_highest_tone_or_the_ride_band() {
+    let s = |extra: Value| Scenario::from_value(&doc(extra)).unwrap();
+    assert_eq!(s(json!({})).psd.max_frequency_hz, Some(20.0));
+    // the engine's 37.5 Hz × 1.25
+    let e = s(json!({"sample_rate_hz": 512, "engine": {"on": true}}));
+    assert_eq!(e.psd.max_frequency_hz, Some(46.875));
+    // the motors' 120 Hz × 1.25, above the engine's
+    let m = s(json!({"sample_rate_hz": 512, "engine": {"on": true}, "motors": {"on": true}}));
+    assert_eq!(m.psd.max_frequency_hz, Some(150.0));
+    // never past the Nyquist frequency
+    let n = s(json!({"sample_rate_hz": 280, "motors": {"on": true}}));
+    assert_eq!(n.psd.max_frequency_hz, Some(140.0));
+    // given, it stays
+    assert_eq!(
+        s(json!({"psd": {"max_frequency_hz": 100}}))
+            .psd
+            .max_frequency_hz,
+        Some(100.0)
+    );
+}
+
+#[test]
+fn warnings_name_the_block_passages_the_statistics_miss() {
+    // 10 km/h: the front axle reaches the block 2 m ahead at 0.72 s; the middle (3.5 m
+    // behind) at 1.98 s, the rear (5 m behind) at 2.52 s
+    let r = run_one(block_doc(json!({"duration_s": 2.2, "settle_s": 1})));
+    let axles = |r: &RunResult| -> Vec<String> {
+        r.warnings
+            .iter()
+            .filter(|w| w.contains("axle reaches"))
+            .cloned()
+            .collect()
+    };
+    let w = axles(&r);
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(
+        w[0].starts_with("the front axle reaches block 1 at 0.72 s, inside the settle time of 1 s"),
+        "{w:?}"
+    );
+    assert!(
+        w[1].starts_with("the rear axle reaches block 1 at 2.52 s, after the run ends at 2.2 s"),
+        "{w:?}"
+    );
+    // lift-off's own warning is in the list too (a 3 cm block lifts the wheels)
+    let lift = r.lift_off.as_ref().unwrap().warning.clone().unwrap();
+    assert_eq!(r.warnings.last(), Some(&lift));
+    // the whole passage inside the analysed run: nothing to say about the blocks
+    assert!(axles(&run_one(block_doc(json!({})))).is_empty());
+    // a random road has no block warnings
+    assert!(axles(&run_one(doc(json!({})))).is_empty());
 }

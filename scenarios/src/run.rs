@@ -210,6 +210,8 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         }
     };
     timings.total_s = started.elapsed().as_secs_f64();
+    let mut warnings = block_warnings(s, &p);
+    warnings.extend(lift_off.iter().filter_map(|l| l.warning.clone()));
     Ok(RunResult {
         version: env!("CARGO_PKG_VERSION").to_string(),
         kind: s.kind,
@@ -231,7 +233,47 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         channels: channel_results,
         time_series: series,
         lift_off,
+        warnings,
     })
+}
+
+/// The axles by name and wheel number (1 … 6, the left wheel of each).
+const AXLES: [(&str, usize); 3] = [("front", 1), ("middle", 3), ("rear", 5)];
+
+/// A block test's passages that the statistics do not see: an axle that reaches a block only
+/// after the run ends, or inside the settle time.
+fn block_warnings(s: &Scenario, p: &Parameters) -> Vec<String> {
+    let mut out = Vec::new();
+    if s.kind != Kind::BlockTest {
+        return out;
+    }
+    let v = p.speed;
+    for (b, block) in s.blocks.iter().enumerate() {
+        let position = block.position.unwrap_or(0.0);
+        for (axle, wheel) in AXLES {
+            let distance = position + p.axle_distance(wheel);
+            if distance < 0.0 {
+                continue;
+            }
+            let t = distance / v;
+            if t > s.duration_s {
+                out.push(format!(
+                    "the {axle} axle reaches block {} at {t:.2} s, after the run ends at {} s: \
+                     lengthen duration_s to see it",
+                    b + 1,
+                    s.duration_s
+                ));
+            } else if t < s.settle_s() {
+                out.push(format!(
+                    "the {axle} axle reaches block {} at {t:.2} s, inside the settle time of {} s \
+                     that the statistics leave out",
+                    b + 1,
+                    s.settle_s()
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// The lift-off report of a tally over the analysed samples (from `settle_samples()` on).

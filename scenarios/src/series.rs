@@ -1,10 +1,12 @@
 //! Time series: the decimated histories of a run, returned as JSON arrays or CSV text, and
 //! read back as columns whichever format they were returned in.
 
-use crate::document::{Scenario, SeriesFormat, TimeSeriesRequest};
-use crate::result::{CompareResult, RunResult, ScenarioResult, TimeSeries};
+use crate::document::{Scenario, SeriesFilter, SeriesFormat, TimeSeriesRequest};
+use crate::result::{CompareResult, DecimationFilter, RunResult, ScenarioResult, TimeSeries};
+use agrivib_model::analysis::decimate::{Decimator, PASSBAND_FRACTION, STOPBAND_ATTENUATION_DB};
 
-/// The decimated histories: every k-th sample from t = 0.
+/// The decimated histories: every k-th sample from t = 0, through the anti-aliasing filter
+/// when k > 1 and the request does not turn it off.
 pub(crate) fn time_series(
     s: &Scenario,
     request: &TimeSeriesRequest,
@@ -12,10 +14,28 @@ pub(crate) fn time_series(
 ) -> TimeSeries {
     let k = s.decimation(request);
     let rate_hz = s.series_rate_hz(request);
+    let filtered = k > 1 && request.filter.unwrap_or_default() == SeriesFilter::Kaiser;
+    let decimator = filtered.then(|| Decimator::new(k));
     let decimated: Vec<Vec<f64>> = values
         .iter()
-        .map(|v| v.iter().step_by(k).copied().collect())
+        .map(|v| match &decimator {
+            Some(d) => d.apply(v),
+            None => v.iter().step_by(k).copied().collect(),
+        })
         .collect();
+    let filter = decimator.map(|d| {
+        let nyquist = rate_hz / 2.0;
+        DecimationFilter {
+            kind: "kaiser_fir".into(),
+            taps: d.taps.len(),
+            beta: d.beta,
+            passband_edge_hz: PASSBAND_FRACTION * nyquist,
+            cutoff_hz: d.cutoff_fraction * s.sample_rate_hz,
+            stopband_edge_hz: nyquist,
+            stopband_attenuation_db: STOPBAND_ATTENUATION_DB,
+            attenuation_at_nyquist_db: -20.0 * d.gain(nyquist / s.sample_rate_hz).abs().log10(),
+        }
+    });
     let samples = decimated.first().map_or(0, Vec::len);
     let (channels, csv) = match request.format {
         SeriesFormat::Json => (
@@ -31,6 +51,7 @@ pub(crate) fn time_series(
         format: request.format,
         rate_hz,
         decimation: k,
+        filter,
         start_s: 0.0,
         samples,
         channels,
@@ -167,6 +188,7 @@ fn run_extract(run: &RunResult, channel: &str) -> Option<RunResult> {
             format: SeriesFormat::Json,
             rate_hz: ts.rate_hz,
             decimation: ts.decimation,
+            filter: ts.filter.clone(),
             start_s: ts.start_s,
             samples: ts.samples,
             channels: Some([(channel.to_string(), column)].into()),
@@ -186,5 +208,6 @@ fn run_extract(run: &RunResult, channel: &str) -> Option<RunResult> {
         time_series,
         // The plot shades where a wheel is off the ground.
         lift_off: run.lift_off.clone(),
+        warnings: run.warnings.clone(),
     })
 }

@@ -183,7 +183,7 @@ fn parse_errors_name_the_field_and_the_value() {
         (
             json!({"method": "spectral", "time_series": {}}),
             "time_series",
-            json!({"format": "json", "rate_hz": 256.0}),
+            json!({"filter": "kaiser", "format": "json", "rate_hz": 256.0}),
         ),
     ];
     for (extra, field, value) in cases {
@@ -213,7 +213,8 @@ fn defaults_are_filled_in_and_the_scenario_as_run_parses_back() {
     assert_eq!(s.method, Method::Time);
     assert_eq!((s.engine.on, s.motors.on), (Some(false), Some(false)));
     assert_eq!(s.outputs, DEFAULT_OUTPUTS);
-    assert_eq!(s.psd.max_frequency_hz, Some(1280.0));
+    // the ride band's upper edge: no tone is on (issue 12: no longer the Nyquist frequency)
+    assert_eq!(s.psd.max_frequency_hz, Some(20.0));
     let p = s.model_parameters();
     assert_eq!(p.speed, 30.0 / 3.6);
     assert_eq!(p.road_grade, 4.0);
@@ -562,7 +563,8 @@ fn time_series_keeps_every_kth_sample_in_json_or_csv() {
     let d = doc(json!({"time_series": {"rate_hz": 256}, "outputs": ["a_cab", "z_a"]}));
     let full = single(run_quietly(&parse(&d)));
     let mut dd = d.clone();
-    dd["time_series"] = json!({"rate_hz": 64, "format": "json"});
+    // unfiltered, to be every fourth sample (the anti-aliasing filter: ride_tests.rs)
+    dd["time_series"] = json!({"rate_hz": 64, "format": "json", "filter": "none"});
     let decimated = single(run_quietly(&parse(&dd)));
     let ts = decimated.time_series.as_ref().unwrap();
     assert_eq!(
@@ -732,7 +734,7 @@ fn work_limits_are_checked_before_running() {
     let e = error(json!({"kind": "random_road", "duration_s": 1600, "time_series": {}}));
     assert_eq!(e.field, "time_series.rate_hz");
     let e = error(
-        json!({"kind": "random_road", "sample_rate_hz": 10240, "duration_s": 200, "psd": {"segment_s": 100}}),
+        json!({"kind": "random_road", "sample_rate_hz": 10240, "duration_s": 200, "psd": {"segment_s": 100, "max_frequency_hz": 5120}}),
     );
     assert_eq!(e.field, "psd.max_frequency_hz");
     parse(

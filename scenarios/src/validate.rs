@@ -3,7 +3,10 @@
 //! accepted scenario runs; a refused one gets a [`FieldError`] naming the field by its JSON
 //! path and the value.
 
-use crate::document::{model_default, Kind, Method, Scenario, BLOCK_PARAMETERS, MOTOR_PHASES};
+use crate::document::{
+    model_default, Kind, Method, Scenario, SeriesFilter, SeriesFormat, TimeSeriesRequest,
+    BLOCK_PARAMETERS, MOTOR_PHASES,
+};
 use crate::error::{from_value, FieldError};
 use crate::limits::*;
 use agrivib_model::parameters::parameter_index;
@@ -322,11 +325,21 @@ impl Scenario {
             .get_or_insert(agrivib_model::analysis::iso2631::DEFAULT_EXPOSURE_H);
         self.engine.on.get_or_insert(sources_on);
         self.motors.on.get_or_insert(sources_on);
-        self.psd
-            .max_frequency_hz
-            .get_or_insert(self.sample_rate_hz / 2.0);
+        if self.psd.max_frequency_hz.is_none() {
+            self.psd.max_frequency_hz = Some(self.default_max_frequency_hz());
+        }
+        if self.kind == Kind::BlockTest && self.time_series.is_none() && self.method == Method::Time
+        {
+            // a block test's history is its main result
+            self.time_series = Some(TimeSeriesRequest {
+                rate_hz: Some(self.block_test_series_rate_hz()),
+                format: SeriesFormat::Json,
+                filter: None,
+            });
+        }
         if let Some(ts) = &mut self.time_series {
             ts.rate_hz.get_or_insert(self.sample_rate_hz);
+            ts.filter.get_or_insert(SeriesFilter::Kaiser);
         }
         if self.kind == Kind::BlockTest {
             let p = Parameters::default();
@@ -338,6 +351,21 @@ impl Scenario {
             }
             self.block_edge.get_or_insert(p.block_edge);
         }
+    }
+
+    /// The rate of a block test's default time series, Hz: `sample_rate_hz / k` for the
+    /// smallest whole k that brings it to at most [`BLOCK_TEST_SERIES_RATE_HZ`] and keeps the
+    /// series within a quarter of [`MAX_TIME_SERIES_VALUES`].
+    fn block_test_series_rate_hz(&self) -> f64 {
+        let mut k = (self.sample_rate_hz / BLOCK_TEST_SERIES_RATE_HZ)
+            .ceil()
+            .max(1.0) as usize;
+        let fits =
+            |k: usize| (self.steps() / k + 1) * self.outputs.len() <= MAX_TIME_SERIES_VALUES / 4;
+        while !fits(k) && k < self.steps().max(1) {
+            k += 1;
+        }
+        self.sample_rate_hz / k as f64
     }
 
     /// The checks between fields, once the defaults are filled in.

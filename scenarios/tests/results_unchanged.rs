@@ -40,6 +40,10 @@ const ADDED_FIELDS: &[&str] = &[
     // issue 12: one-third-octave band spectra (model/src/analysis/octave.rs tests,
     // scenarios/src/ride_tests.rs, tests/python/test_analysis_scipy.py)
     "channels.*.third_octave",
+    // issue 12: the warnings (lift-off's own warning, block passages) and the series filter,
+    // which the presets turn off (scenarios/src/ride_tests.rs)
+    "warnings",
+    "scenario.time_series.filter",
     "scenario.exposure_h",
 ];
 

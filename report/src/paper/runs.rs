@@ -51,6 +51,8 @@ pub(super) fn full_series() -> Option<TimeSeriesRequest> {
     Some(TimeSeriesRequest {
         rate_hz: Some(DEFAULT_SAMPLE_RATE_HZ),
         format: SeriesFormat::Json,
+        // every sample: no decimation, nothing to filter
+        filter: None,
     })
 }
 
