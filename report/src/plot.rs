@@ -16,7 +16,8 @@
 //!    result has the bands ([`crate::plot_octave`]).
 //!
 //! The legend gives each side's statistics and, for an acceleration, its ISO 2631-1
-//! assessment (a_w, VDV, the governing method, the comfort reaction, A(8) and the verdict).
+//! assessment (a_w, VDV, the governing method, the comfort reaction, A(8) and the verdict),
+//! then the result's warnings.
 //!
 //! A `compare` result draws its coupled and road-only sides over each other, with each side's
 //! RMS in the legend. Spectral tones (no density) are drawn as vertical marks in both PSDs,
@@ -94,6 +95,18 @@ pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
             for line in assessment_lines(s.label, a) {
                 legend.push((COLOURS[i], line));
             }
+        }
+    }
+    for (i, s) in sides.iter().enumerate() {
+        // lift-off is shaded in the time history and named under it
+        let lift_off = s.run.lift_off.as_ref().and_then(|l| l.warning.as_ref());
+        for w in s.run.warnings.iter().filter(|&w| Some(w) != lift_off) {
+            let name = if s.label.is_empty() {
+                String::new()
+            } else {
+                format!("{}: ", s.label)
+            };
+            legend.push((COLOURS[i], format!("warning: {name}{w}")));
         }
     }
     let mut panels = vec![

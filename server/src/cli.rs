@@ -152,6 +152,9 @@ fn run_command(args: &RunOptions) -> Result<(), Failure> {
     let (source, doc) = requested_document(args)?;
     let s = agrivib_scenarios::Scenario::from_value(&doc).map_err(|e| input_error(&source, e))?;
     let result = run(&s, &mut |_| true).with_context(|| source.clone())?;
+    for line in warning_lines(&result) {
+        eprintln!("{line}");
+    }
     if let Some(dir) = &args.plots {
         write_plots(&result, &s.outputs, dir)?;
     }
@@ -162,6 +165,24 @@ fn run_command(args: &RunOptions) -> Result<(), Failure> {
         None => println!("{text}"),
     }
     Ok(())
+}
+
+/// The result's warnings as `agrivib run` prints them on stderr: `warning: <text>`, a
+/// compare's with its side (`warning: road_only: <text>`).
+fn warning_lines(result: &ScenarioResult) -> Vec<String> {
+    result
+        .sides()
+        .into_iter()
+        .flat_map(|(side, run)| {
+            run.warnings.iter().map(move |w| {
+                if side.is_empty() {
+                    format!("warning: {w}")
+                } else {
+                    format!("warning: {side}: {w}")
+                }
+            })
+        })
+        .collect()
 }
 
 fn write_plots(result: &ScenarioResult, outputs: &[String], dir: &Path) -> anyhow::Result<()> {

@@ -64,7 +64,7 @@ impl Decimator {
         let nyquist = 0.5 / factor as f64;
         let width = (1.0 - PASSBAND_FRACTION) * nyquist;
         let mut n = ((a - 7.95) / (2.285 * 2.0 * PI * width)).ceil() as usize + 1;
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             n += 1;
         }
         let cutoff = (1.0 + PASSBAND_FRACTION) / 2.0 * nyquist;

@@ -125,7 +125,7 @@ pub fn periodogram_powers(x: &[f64], sample_rate_hz: f64) -> (Vec<f64>, Vec<f64>
     let bins = len / 2 + 1;
     let powers = (0..bins)
         .map(|k| {
-            let one_sided = if k == 0 || (len % 2 == 0 && k == len / 2) {
+            let one_sided = if k == 0 || (len.is_multiple_of(2) && k == len / 2) {
                 1.0
             } else {
                 2.0
