@@ -138,7 +138,8 @@ pub struct ChannelResult {
     /// ISO 2631-1 maximum transient vibration value (1 s running RMS), m/s² (time method,
     /// acceleration channels).
     pub mtvv: Option<f64>,
-    /// ISO 2631-1 Annex C comfort reaction to `weighted_rms`.
+    /// ISO 2631-1 Annex C comfort reaction to `weighted_rms` alone, as before the assessment
+    /// (`iso2631.comfort.reaction` is the reaction from the governing method).
     pub comfort: Option<String>,
     pub ride_band: RideBand,
     pub psd: PsdResult,
