@@ -27,7 +27,7 @@ pub mod series;
 mod validate;
 
 pub use document::{
-    Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFormat,
+    Block, Engine, Grade, Kind, Method, Motors, PsdRequest, Scenario, SeriesFilter, SeriesFormat,
     TimeSeriesRequest, TyreContact,
 };
 pub use error::{parse_json, FieldError, RunError};
@@ -42,5 +42,7 @@ pub use result::{
 pub use run::run;
 pub use series::{channel_extract, time_series_columns, time_series_csv, TimeSeriesColumns};
 
+#[cfg(test)]
+mod ride_tests;
 #[cfg(test)]
 mod tests;

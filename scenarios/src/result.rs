@@ -4,6 +4,11 @@
 //! `null`, never NaN.
 
 use crate::document::{Kind, Method, Scenario, SeriesFormat};
+pub use agrivib_model::analysis::iso2631::{
+    ComfortAssessment, DirectiveVerdict, GoverningMethod, HealthAssessment, Iso2631Assessment,
+    ZonePosition,
+};
+pub use agrivib_model::analysis::octave::ThirdOctaveSpectrum;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -40,6 +45,10 @@ pub struct RunResult {
     /// method; the spectral method has no time history and leaves it out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift_off: Option<LiftOff>,
+    /// What a reader of the numbers must know (a block the run ends before an axle reaches, a
+    /// block passed inside the settle time, lift-off); absent when there is nothing to say.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Lift-off over the analysed time: a wheel is off the ground at a sample where its total
@@ -130,7 +139,8 @@ pub struct ChannelResult {
     /// ISO 2631-1 maximum transient vibration value (1 s running RMS), m/s² (time method,
     /// acceleration channels).
     pub mtvv: Option<f64>,
-    /// ISO 2631-1 Annex C comfort reaction to `weighted_rms`.
+    /// ISO 2631-1 Annex C comfort reaction to `weighted_rms` alone, as before the assessment
+    /// (`iso2631.comfort.reaction` is the reaction from the governing method).
     pub comfort: Option<String>,
     pub ride_band: RideBand,
     pub psd: PsdResult,
@@ -139,6 +149,16 @@ pub struct ChannelResult {
     /// Spectral method only: the engine and motor tones, which have no density.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tones: Option<Vec<Tone>>,
+    /// Acceleration channels: the ISO 2631-1 assessment (governing method, comfort, health for
+    /// the scenario's `exposure_h`); see `agrivib_model::analysis::iso2631`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iso2631: Option<Iso2631Assessment>,
+    /// One-third-octave band powers (IEC 61260-1 base 10, 0.5 … 80 Hz or to Nyquist),
+    /// unweighted and, for acceleration channels, Wk-weighted; see
+    /// `agrivib_model::analysis::octave` (time method: the periodogram of the analysed record;
+    /// spectral method: the PSD bins times their width, plus the tones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub third_octave: Option<ThirdOctaveSpectrum>,
 }
 
 /// RMS and PSD maximum in the ride band (0.5–20 Hz).
@@ -218,7 +238,8 @@ pub struct Tone {
     pub power: f64,
 }
 
-/// The histories, decimated (every `decimation`-th sample from rest, without filtering).
+/// The histories, decimated: every `decimation`-th sample from rest, after the anti-aliasing
+/// `filter` when there is one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSeries {
@@ -226,6 +247,10 @@ pub struct TimeSeries {
     /// Hz; sample i is at `i / rate_hz` from rest, the settle time included.
     pub rate_hz: f64,
     pub decimation: usize,
+    /// The anti-aliasing low-pass the series went through (absent: none, every k-th sample as
+    /// simulated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<DecimationFilter>,
     pub start_s: f64,
     pub samples: usize,
     /// `json` format: one array per channel.
@@ -234,6 +259,28 @@ pub struct TimeSeries {
     /// `csv` format: `time_s,<outputs>` and one line per sample.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub csv: Option<String>,
+}
+
+/// The anti-aliasing low-pass of a decimated series (`agrivib_model::analysis::decimate`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DecimationFilter {
+    /// Always `kaiser_fir`: linear-phase FIR, Kaiser window, applied zero-phase.
+    pub kind: String,
+    pub taps: usize,
+    /// Kaiser β.
+    pub beta: f64,
+    /// Gain 1 within the ripple up to here, Hz (0.8 of the new Nyquist frequency).
+    pub passband_edge_hz: f64,
+    /// −6 dB point, Hz.
+    pub cutoff_hz: f64,
+    /// The new Nyquist frequency `rate_hz / 2`, Hz: from here up at least
+    /// `stopband_attenuation_db` down.
+    pub stopband_edge_hz: f64,
+    /// dB (80).
+    pub stopband_attenuation_db: f64,
+    /// The filter's attenuation at the new Nyquist frequency itself, dB.
+    pub attenuation_at_nyquist_db: f64,
 }
 
 /// The result of a `compare`: both sides and their ratio.

@@ -29,8 +29,9 @@ use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
 use crate::series::time_series;
 use agrivib_model::analysis::{
-    band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks, rms,
-    welch_psd_many_until, wk_weighting, Psd, WelchSettings,
+    assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks,
+    rms, third_octave_of_lines, third_octave_spectrum, welch_psd_many_until, wk_weighting, Psd,
+    ThirdOctaveSpectrum, WeightedMeasures, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
 use agrivib_model::response::{natural_frequencies, road_response_psd_of, FrequencyResponse};
@@ -209,6 +210,8 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         }
     };
     timings.total_s = started.elapsed().as_secs_f64();
+    let mut warnings = block_warnings(s, &p);
+    warnings.extend(lift_off.iter().filter_map(|l| l.warning.clone()));
     Ok(RunResult {
         version: env!("CARGO_PKG_VERSION").to_string(),
         kind: s.kind,
@@ -230,7 +233,47 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         channels: channel_results,
         time_series: series,
         lift_off,
+        warnings,
     })
+}
+
+/// The axles by name and wheel number (1 … 6, the left wheel of each).
+const AXLES: [(&str, usize); 3] = [("front", 1), ("middle", 3), ("rear", 5)];
+
+/// A block test's passages that the statistics do not see: an axle that reaches a block only
+/// after the run ends, or inside the settle time.
+fn block_warnings(s: &Scenario, p: &Parameters) -> Vec<String> {
+    let mut out = Vec::new();
+    if s.kind != Kind::BlockTest {
+        return out;
+    }
+    let v = p.speed;
+    for (b, block) in s.blocks.iter().enumerate() {
+        let position = block.position.unwrap_or(0.0);
+        for (axle, wheel) in AXLES {
+            let distance = position + p.axle_distance(wheel);
+            if distance < 0.0 {
+                continue;
+            }
+            let t = distance / v;
+            if t > s.duration_s {
+                out.push(format!(
+                    "the {axle} axle reaches block {} at {t:.2} s, after the run ends at {} s: \
+                     lengthen duration_s to see it",
+                    b + 1,
+                    s.duration_s
+                ));
+            } else if t < s.settle_s() {
+                out.push(format!(
+                    "the {axle} axle reaches block {} at {t:.2} s, inside the settle time of {} s \
+                     that the statistics leave out",
+                    b + 1,
+                    s.settle_s()
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// The lift-off report of a tally over the analysed samples (from `settle_samples()` on).
@@ -330,6 +373,17 @@ fn analyse_records(
         } else {
             None
         };
+        let duration_s = x.len() as f64 / fs;
+        let iso2631 = c.as_ref().map(|c| {
+            let measures = WeightedMeasures {
+                weighted_rms: c.weighted_rms,
+                weighted_peak: Some(c.peak),
+                mtvv: Some(c.mtvv),
+                vdv: Some(c.vdv),
+                duration_s,
+            };
+            assess(&measures, s.exposure_h())
+        });
         results.push(ChannelResult {
             unit: unit.to_string(),
             rms: rms(x),
@@ -343,6 +397,8 @@ fn analyse_records(
             psd: reported_psd(&psd, s.max_frequency_hz(), psd_settings),
             peaks: peaks(&psd),
             tones: None,
+            iso2631,
+            third_octave: Some(third_octave_spectrum(x, fs, is_acceleration(unit))),
         });
         let statistics = (n + 1) as f64 / records.len() as f64;
         if !progress(WELCH + WEIGHTING + (1.0 - WELCH - WEIGHTING) * statistics) {
@@ -451,11 +507,39 @@ fn spectral_channels(
                 ride_band: ride_band(&psd, band_tone_power, true),
                 psd: reported_psd(&psd, s.max_frequency_hz(), settings),
                 peaks: peaks(&psd),
+                third_octave: Some(spectral_third_octave(&psd, &tone_list, fs, unit)),
                 tones: Some(tone_list),
+                iso2631: weighted_rms.map(|a_w| {
+                    let measures = WeightedMeasures {
+                        weighted_rms: a_w,
+                        weighted_peak: None,
+                        mtvv: None,
+                        vdv: None,
+                        duration_s: s.analysed_samples() as f64 / fs,
+                    };
+                    assess(&measures, s.exposure_h())
+                }),
             },
         );
     }
     Ok(results)
+}
+
+/// The spectral method's one-third-octave spectrum: each PSD bin's `density · Δf` and each
+/// tone's power as lines.
+fn spectral_third_octave(psd: &Psd, tones: &[Tone], fs: f64, unit: &str) -> ThirdOctaveSpectrum {
+    let df = psd.resolution_hz();
+    let (mut frequency_hz, mut power): (Vec<f64>, Vec<f64>) = psd
+        .frequency_hz
+        .iter()
+        .zip(&psd.density)
+        .map(|(&f, &d)| (f, d * df))
+        .unzip();
+    for tone in tones {
+        frequency_hz.push(tone.frequency_hz);
+        power.push(tone.power);
+    }
+    third_octave_of_lines(&frequency_hz, &power, fs, is_acceleration(unit))
 }
 
 /// Frequencies of the spectral method's response computed between two calls of `progress`
