@@ -15,7 +15,15 @@
 //! at once; a shutdown waits at most its budget for the workers and hands every job still
 //! running back to accepted. A worker that finishes after that finds its job no longer
 //! running, and the store refuses its result.
+//!
+//! On a shared store (PostgreSQL) the queue is the store's table: there is no list in memory,
+//! each worker thread takes the oldest accepted job with a lease ([`Store::claim`]), renews it
+//! with every progress write, and stops when a write finds the lease gone (the job was
+//! dismissed, failed, or passed to another worker). Idle workers wait for the store's `NOTIFY`
+//! of a new job, or [`SHARED_POLL_INTERVAL`] at most; a reaper thread hands the jobs of dead
+//! workers back ([`Store::reap_expired`]). The queue's bound counts the cluster's accepted jobs.
 
+use crate::store::postgres::JOBS_CHANNEL;
 use crate::store::space::Stored;
 use crate::store::{Status, Store};
 use agrivib_scenarios::{
@@ -43,6 +51,12 @@ pub const WATCHDOG_TICK: Duration = Duration::from_millis(20);
 const RETRY_AFTER_RANGE_S: (u64, u64) = (1, 60);
 /// The run time assumed before any job has finished, ms.
 const INITIAL_MEAN_RUN_MS: u64 = 1000;
+/// The longest an idle worker on a shared store waits before looking for a job again, should
+/// a `NOTIFY` be lost (its connection was down when the job came).
+pub const SHARED_POLL_INTERVAL: Duration = Duration::from_millis(1000);
+/// How long a result write to a shared store that cannot be reached is retried, at most, before
+/// the job is left to its lease (another worker runs it again).
+const RESULT_WRITE_RETRY: Duration = Duration::from_secs(120);
 
 /// How the queue is sized.
 #[derive(Debug, Clone)]
@@ -80,6 +94,8 @@ const STOP_TIMED_OUT: u8 = 3;
 /// A job a worker is running: its stop flag and when its time is up.
 struct Running {
     flag: Arc<AtomicU8>,
+    /// The job's lease on a shared store.
+    lease: Option<String>,
     /// `None` until the store has moved the job to running.
     deadline: Option<Instant>,
 }
@@ -89,6 +105,8 @@ struct Waiting {
     /// The parsed scenario of a job submitted to this process; `None` for a job recovered from
     /// the store, whose stored scenario is parsed when it runs.
     scenario: Option<Arc<Scenario>>,
+    /// A job claimed from a shared store: its lease and its stored scenario (JSON).
+    claimed: Option<(String, String)>,
 }
 
 #[derive(Default)]
@@ -96,6 +114,9 @@ struct State {
     waiting: VecDeque<Waiting>,
     reserved: usize,
     stopping: bool,
+    /// Counts the wake-ups of idle workers on a shared store, so that one that came while a
+    /// worker was looking is not slept through.
+    wakes: u64,
 }
 
 /// The queue is full; try again after this many seconds.
@@ -124,6 +145,34 @@ pub struct Queue {
     mean_run_ms: AtomicU64,
     workers: Mutex<Vec<JoinHandle<()>>>,
     watchdog: Mutex<Option<JoinHandle<()>>>,
+    /// This process's name in a shared store's leases: host and pid.
+    worker_id: String,
+}
+
+/// `host:pid`, naming this process in the leases it holds.
+fn worker_id() -> String {
+    let mut name = [0u8; 256];
+    // SAFETY: the buffer is valid for its length; gethostname NUL-terminates within it or
+    // truncates, and the last byte stays 0.
+    let status = unsafe { libc::gethostname(name.as_mut_ptr().cast(), name.len() - 1) };
+    let host = if status == 0 {
+        let end = name.iter().position(|&b| b == 0).unwrap_or(0);
+        String::from_utf8_lossy(&name[..end]).into_owned()
+    } else {
+        "unknown-host".to_string()
+    };
+    format!("{host}:{}", std::process::id())
+}
+
+/// Runs blocking store work from wherever this is called: on the async runtime it leaves
+/// the runtime's thread for the call (the handlers call [`Queue::snapshot`] there).
+fn off_runtime<T>(work: impl FnOnce() -> T) -> T {
+    match tokio::runtime::Handle::try_current() {
+        Ok(handle) if handle.runtime_flavor() == tokio::runtime::RuntimeFlavor::MultiThread => {
+            tokio::task::block_in_place(work)
+        }
+        _ => work(),
+    }
 }
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -145,12 +194,17 @@ impl Reservation<'_> {
         let count = jobs.len().min(self.slots);
         state.reserved -= self.slots;
         self.slots = 0;
-        state
-            .waiting
-            .extend(jobs.into_iter().take(count).map(|(id, scenario)| Waiting {
-                id,
-                scenario: Some(scenario),
-            }));
+        // On a shared store the workers take the jobs from the store (the insert announced
+        // them); the list is the SQLite store's queue.
+        if !self.queue.store.is_shared() {
+            state
+                .waiting
+                .extend(jobs.into_iter().take(count).map(|(id, scenario)| Waiting {
+                    id,
+                    scenario: Some(scenario),
+                    claimed: None,
+                }));
+        }
         drop(state);
         self.queue.wake.notify_all();
     }
@@ -185,14 +239,24 @@ impl Queue {
             waiting: recovery
                 .queued
                 .into_iter()
-                .map(|id| Waiting { id, scenario: None })
+                .map(|id| Waiting {
+                    id,
+                    scenario: None,
+                    claimed: None,
+                })
                 .collect(),
             ..State::default()
+        };
+        // A shared store's server may run no worker (API only); an SQLite one runs its jobs.
+        let workers = if store.is_shared() {
+            settings.workers
+        } else {
+            settings.workers.max(1)
         };
         let queue = Arc::new(Queue {
             store,
             settings: QueueSettings {
-                workers: settings.workers.max(1),
+                workers,
                 ..settings
             },
             state: Mutex::new(state),
@@ -201,6 +265,7 @@ impl Queue {
             mean_run_ms: AtomicU64::new(INITIAL_MEAN_RUN_MS),
             workers: Mutex::new(Vec::new()),
             watchdog: Mutex::new(None),
+            worker_id: worker_id(),
         });
         let handles = (0..queue.settings.workers)
             .map(|i| {
@@ -220,6 +285,9 @@ impl Queue {
                 .expect("spawn the watchdog thread")
         };
         *lock(&queue.watchdog) = Some(watchdog);
+        if queue.store.is_shared() {
+            queue.start_shared_threads();
+        }
         Ok(queue)
     }
 
@@ -229,8 +297,15 @@ impl Queue {
 
     /// Holds `slots` places in the queue, or says when to try again.
     pub fn try_reserve(&self, slots: usize) -> Result<Reservation<'_>, QueueFull> {
+        // The cluster's accepted jobs on a shared store (when it cannot be read, the insert
+        // that follows says why).
+        let shared_waiting = if self.store.is_shared() {
+            self.store.waiting().unwrap_or(0) as usize
+        } else {
+            0
+        };
         let mut state = lock(&self.state);
-        let taken = state.waiting.len() + state.reserved;
+        let taken = state.waiting.len() + state.reserved + shared_waiting;
         if state.stopping || taken + slots > self.settings.capacity {
             return Err(QueueFull {
                 retry_after_s: self.retry_after_s(taken),
@@ -243,7 +318,7 @@ impl Queue {
     /// The time for the workers to get through `waiting` jobs, from the mean run time.
     fn retry_after_s(&self, waiting: usize) -> u64 {
         let mean_ms = self.mean_run_ms.load(Ordering::Relaxed);
-        let workers = self.settings.workers as u64;
+        let workers = self.settings.workers.max(1) as u64;
         let estimate = (waiting as u64 * mean_ms).div_ceil(workers * 1000);
         estimate.clamp(RETRY_AFTER_RANGE_S.0, RETRY_AFTER_RANGE_S.1)
     }
@@ -263,7 +338,11 @@ impl Queue {
     }
 
     pub fn snapshot(&self) -> QueueSnapshot {
-        let waiting = lock(&self.state).waiting.len();
+        let waiting = if self.store.is_shared() {
+            off_runtime(|| self.store.waiting()).unwrap_or(0) as usize
+        } else {
+            lock(&self.state).waiting.len()
+        };
         QueueSnapshot {
             waiting,
             running: lock(&self.running).len(),
@@ -299,9 +378,12 @@ impl Queue {
             handle.join().ok();
         }
         if !left.is_empty() {
-            let ids: Vec<String> = lock(&self.running).keys().cloned().collect();
-            for id in &ids {
-                if let Err(e) = self.store.requeue(id) {
+            let ids: Vec<(String, Option<String>)> = lock(&self.running)
+                .iter()
+                .map(|(id, job)| (id.clone(), job.lease.clone()))
+                .collect();
+            for (id, lease) in &ids {
+                if let Err(e) = self.store.release(id, lease.as_deref()) {
                     eprintln!("agrivib: job {id}: could not hand it back: {e}");
                 }
             }
@@ -318,7 +400,7 @@ impl Queue {
         while !lock(&self.state).stopping {
             std::thread::sleep(WATCHDOG_TICK);
             let now = Instant::now();
-            let late: Vec<String> = lock(&self.running)
+            let late: Vec<(String, Option<String>)> = lock(&self.running)
                 .iter()
                 .filter(|(_, job)| job.deadline.is_some_and(|d| now >= d))
                 .filter(|(_, job)| {
@@ -331,10 +413,11 @@ impl Queue {
                         )
                         .is_ok()
                 })
-                .map(|(id, _)| id.clone())
+                .map(|(id, job)| (id.clone(), job.lease.clone()))
                 .collect();
-            for id in late {
-                if let Err(e) = self.store.fail(&id, &self.time_limit_reason()) {
+            for (id, lease) in late {
+                let reason = self.time_limit_reason();
+                if let Err(e) = self.store.fail_held(&id, lease.as_deref(), &reason) {
                     eprintln!("agrivib: job {id}: {e}");
                 }
             }
@@ -350,21 +433,10 @@ impl Queue {
 
     fn work(&self) {
         loop {
-            let next = {
-                let mut state = lock(&self.state);
-                loop {
-                    if state.stopping {
-                        return;
-                    }
-                    if let Some(next) = state.waiting.pop_front() {
-                        break next;
-                    }
-                    state = self
-                        .wake
-                        .wait(state)
-                        .unwrap_or_else(|poisoned| poisoned.into_inner());
-                }
+            let Some(next) = self.next_job() else {
+                return;
             };
+            let lease = next.claimed.as_ref().map(|(lease, _)| lease.clone());
             let flag = Arc::new(AtomicU8::new(KEEP_RUNNING));
             // Registered before the store moves the job to running, so that a cancel that sees
             // it running always finds the flag.
@@ -372,41 +444,198 @@ impl Queue {
                 next.id.clone(),
                 Running {
                     flag: Arc::clone(&flag),
+                    lease: lease.clone(),
                     deadline: None,
                 },
             );
             if lock(&self.state).stopping {
-                // Shutting down: the job stays accepted in the store for the next start.
+                // Shutting down: the job stays (or goes back to) accepted in the store.
                 lock(&self.running).remove(&next.id);
+                if let Some(lease) = &lease {
+                    if let Err(e) = self.store.release(&next.id, Some(lease)) {
+                        crate::note!("agrivib: job {}: could not hand it back: {e}", next.id);
+                    }
+                }
                 return;
             }
             if let Err(e) = self.execute(&next, &flag) {
-                // The store refused a step of the job's life (the disk): the job must not stay
-                // accepted or running with no worker on it.
-                crate::note!("agrivib: job {}: {e}", next.id);
-                let reason = format!("the store could not record this job's progress: {e}");
-                if self.store.fail(&next.id, &reason).is_err() {
-                    self.store.defer_failure(&next.id, &reason);
+                if lease.is_some() {
+                    // The shared store is out of reach: the job's lease passes and it runs
+                    // again, here or on another worker.
+                    crate::note!("agrivib: job {}: {e}; left to its lease", next.id);
+                } else {
+                    // The store refused a step of the job's life (the disk): the job must not
+                    // stay accepted or running with no worker on it.
+                    crate::note!("agrivib: job {}: {e}", next.id);
+                    let reason = format!("the store could not record this job's progress: {e}");
+                    if self.store.fail(&next.id, &reason).is_err() {
+                        self.store.defer_failure(&next.id, &reason);
+                    }
                 }
             }
             lock(&self.running).remove(&next.id);
         }
     }
 
+    /// The next job to run; `None` once the queue stops.
+    fn next_job(&self) -> Option<Waiting> {
+        if self.store.is_shared() {
+            return self.next_claim();
+        }
+        let mut state = lock(&self.state);
+        loop {
+            if state.stopping {
+                return None;
+            }
+            if let Some(next) = state.waiting.pop_front() {
+                return Some(next);
+            }
+            state = self
+                .wake
+                .wait(state)
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+        }
+    }
+
+    /// Takes a job from the shared store, waiting for a `NOTIFY` (or the poll interval) while
+    /// there is none.
+    fn next_claim(&self) -> Option<Waiting> {
+        loop {
+            let seen = {
+                let state = lock(&self.state);
+                if state.stopping {
+                    return None;
+                }
+                state.wakes
+            };
+            match self.store.claim(&self.worker_id) {
+                Ok(Some(claim)) => {
+                    return Some(Waiting {
+                        id: claim.id,
+                        scenario: None,
+                        claimed: Some((claim.lease_id, claim.scenario)),
+                    })
+                }
+                Ok(None) => {}
+                Err(e) => crate::note!("agrivib: taking a job from the store: {e}"),
+            }
+            let state = lock(&self.state);
+            // A wake-up that came while claiming is not waited for.
+            if !state.stopping && state.wakes == seen {
+                drop(
+                    self.wake
+                        .wait_timeout(state, SHARED_POLL_INTERVAL)
+                        .unwrap_or_else(|poisoned| poisoned.into_inner()),
+                );
+            }
+        }
+    }
+
+    /// Wakes the idle workers to look for a job (a `NOTIFY` came, or jobs were handed back).
+    fn wake_workers(&self) {
+        lock(&self.state).wakes += 1;
+        self.wake.notify_all();
+    }
+
+    /// On a shared store: the reaper thread, and (with workers) the `LISTEN` thread.
+    fn start_shared_threads(self: &Arc<Self>) {
+        let queue = Arc::clone(self);
+        std::thread::Builder::new()
+            .name("agrivib-reaper".into())
+            .spawn(move || queue.reap_until_stopped())
+            .expect("spawn the reaper thread");
+        if self.settings.workers > 0 {
+            let queue = Arc::clone(self);
+            std::thread::Builder::new()
+                .name("agrivib-listener".into())
+                .spawn(move || queue.listen_until_stopped())
+                .expect("spawn the listener thread");
+        }
+    }
+
+    /// Hands back the jobs whose lease has passed (their worker died, or was cut off), every
+    /// quarter of a lease.
+    fn reap_until_stopped(&self) {
+        let lease = self
+            .store
+            .postgres()
+            .map_or(Duration::from_secs(30), |pg| pg.lease());
+        let interval = (lease / 4).clamp(Duration::from_millis(100), Duration::from_secs(5));
+        while !lock(&self.state).stopping {
+            match self.store.reap_expired(MAX_RUN_ATTEMPTS) {
+                Ok(reaped) if reaped.requeued + reaped.failed > 0 => {
+                    crate::note!(
+                        "agrivib: {} jobs whose worker stopped reporting are queued again, {} \
+                         failed (interrupted {MAX_RUN_ATTEMPTS} times)",
+                        reaped.requeued,
+                        reaped.failed
+                    );
+                    self.wake_workers();
+                }
+                Ok(_) => {}
+                Err(e) => crate::note!("agrivib: looking for expired leases: {e}"),
+            }
+            std::thread::sleep(interval);
+        }
+    }
+
+    /// Listens for new jobs on the store's channel and wakes the workers; reconnects when the
+    /// connection breaks (the workers poll meanwhile).
+    fn listen_until_stopped(&self) {
+        use postgres::fallible_iterator::FallibleIterator;
+        let Some(pg) = self.store.postgres() else {
+            return;
+        };
+        while !lock(&self.state).stopping {
+            let mut client = match pg.dedicated_connection() {
+                Ok(client) => client,
+                Err(_) => {
+                    std::thread::sleep(SHARED_POLL_INTERVAL);
+                    continue;
+                }
+            };
+            if client
+                .batch_execute(&format!("LISTEN {JOBS_CHANNEL}"))
+                .is_err()
+            {
+                std::thread::sleep(SHARED_POLL_INTERVAL);
+                continue;
+            }
+            // Jobs may have come while nobody here listened.
+            self.wake_workers();
+            while !lock(&self.state).stopping && !client.is_closed() {
+                let next = client
+                    .notifications()
+                    .timeout_iter(Duration::from_millis(250))
+                    .next()
+                    .map(|n| n.is_some());
+                match next {
+                    Ok(true) => self.wake_workers(),
+                    Ok(false) => {}
+                    Err(_) => break,
+                }
+            }
+        }
+    }
+
     fn execute(&self, job: &Waiting, flag: &AtomicU8) -> Result<(), crate::store::StoreError> {
         let id = job.id.as_str();
-        if !self.store.start(id)? {
-            return Ok(()); // dismissed while it waited
+        let lease = job.claimed.as_ref().map(|(lease, _)| lease.as_str());
+        // A claimed job is running already; a local one starts unless dismissed meanwhile.
+        if lease.is_none() && !self.store.start(id)? {
+            return Ok(());
         }
-        let scenario = match &job.scenario {
-            Some(scenario) => Arc::clone(scenario),
-            None => match self.stored_scenario(id) {
-                Ok(scenario) => Arc::new(scenario),
-                Err(reason) => {
-                    self.store.fail(id, &reason)?;
-                    return Ok(());
-                }
-            },
+        let parsed = match (&job.scenario, &job.claimed) {
+            (Some(scenario), _) => Ok(Arc::clone(scenario)),
+            (None, Some((_, text))) => parse_stored_scenario(text).map(Arc::new),
+            (None, None) => self.stored_scenario(id).map(Arc::new),
+        };
+        let scenario = match parsed {
+            Ok(scenario) => scenario,
+            Err(reason) => {
+                self.store.fail_held(id, lease, &reason)?;
+                return Ok(());
+            }
         };
         let started = Instant::now();
         if let Some(job) = lock(&self.running).get_mut(id) {
@@ -415,6 +644,9 @@ impl Queue {
         let mut last_write = started;
         let mut last_progress = 0u8;
         let store = &self.store;
+        // On a shared store every write renews the lease, so one is made every interval even
+        // when the progress has not moved.
+        let shared = lease.is_some();
         let outcome = catch_unwind(AssertUnwindSafe(|| {
             run(&scenario, &mut |fraction: f64| {
                 if flag.load(Ordering::Relaxed) != KEEP_RUNNING {
@@ -422,13 +654,33 @@ impl Queue {
                 }
                 let now = Instant::now();
                 let progress = (fraction * 100.0).clamp(0.0, 100.0) as u8;
-                if progress > last_progress
+                if (progress > last_progress || shared)
                     && now.duration_since(last_write) >= PROGRESS_WRITE_INTERVAL
                 {
                     // A lost progress write is not worth failing the job for.
-                    if store.progress(id, progress).is_ok() {
-                        last_write = now;
-                        last_progress = progress;
+                    match store.heartbeat(id, lease, progress) {
+                        Ok(true) => {
+                            last_write = now;
+                            last_progress = progress;
+                        }
+                        Ok(false) => {
+                            crate::note!(
+                                "agrivib: job {id}: no longer this worker's (dismissed, failed, or \
+                                 its lease passed to another worker); stopped"
+                            );
+                            // Whoever moved the job recorded its outcome.
+                            flag.compare_exchange(
+                                KEEP_RUNNING,
+                                STOP_CANCELLED,
+                                Ordering::SeqCst,
+                                Ordering::SeqCst,
+                            )
+                            .ok();
+                            return false;
+                        }
+                        // The shared store is out of reach: try again next interval.
+                        Err(_) if shared => last_write = now,
+                        Err(_) => {}
                     }
                 }
                 true
@@ -439,10 +691,11 @@ impl Queue {
             Ok(Ok(result)) => match serde_json::to_string(&result)
                 .and_then(|body| Ok((body, result_parts(&result)?)))
             {
-                Ok((body, parts)) => self.store_result(id, &body, &parts),
+                Ok((body, parts)) => self.store_result(id, lease, &body, &parts),
                 Err(e) => {
-                    self.store.fail(
+                    self.store.fail_held(
                         id,
+                        lease,
                         &format!("internal error: the result does not serialise: {e}"),
                     )?;
                 }
@@ -450,13 +703,14 @@ impl Queue {
             // Dismissed or failed in the store already by whoever set the flag.
             Ok(Err(RunError::Cancelled)) => match flag.load(Ordering::SeqCst) {
                 STOP_CANCELLED | STOP_TIMED_OUT => {}
-                STOP_SHUTDOWN => self.store.requeue(id)?,
+                STOP_SHUTDOWN => self.store.release(id, lease)?,
                 _ => {
-                    self.store.fail(id, "the run stopped without finishing")?;
+                    self.store
+                        .fail_held(id, lease, "the run stopped without finishing")?;
                 }
             },
             Ok(Err(RunError::Failed(reason))) => {
-                self.store.fail(id, &reason)?;
+                self.store.fail_held(id, lease, &reason)?;
             }
             Err(panic) => {
                 let what = panic
@@ -464,8 +718,11 @@ impl Queue {
                     .map(|s| s.to_string())
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
-                self.store
-                    .fail(id, &format!("internal error: the run panicked: {what}"))?;
+                self.store.fail_held(
+                    id,
+                    lease,
+                    &format!("internal error: the run panicked: {what}"),
+                )?;
             }
         }
         Ok(())
@@ -473,14 +730,39 @@ impl Queue {
 
     /// Stores a result; one that cannot be stored (over a limit, the quota, the disk's room,
     /// or the write fails) fails its job with the reason: never a job left running.
-    fn store_result(&self, id: &str, body: &str, parts: &[(String, String)]) {
-        let reason = match self.store.succeed_with_parts(id, body, parts) {
-            Ok(Stored::Stored | Stored::Dismissed) => return,
-            Ok(Stored::Refused(reason)) => format!("the result was not stored: {reason}"),
-            Err(e) => format!("the result could not be stored: {e}"),
+    /// On a shared store the write is retried while the database is out of reach (for
+    /// [`RESULT_WRITE_RETRY`] at most), and a result that comes after the job left this
+    /// worker's lease is discarded, with a line on stderr.
+    fn store_result(&self, id: &str, lease: Option<&str>, body: &str, parts: &[(String, String)]) {
+        let first_try = Instant::now();
+        let reason = loop {
+            match self.store.succeed_held(id, lease, body, parts) {
+                Ok(Stored::Stored) => return,
+                Ok(Stored::Dismissed) => {
+                    if lease.is_some() {
+                        crate::note!(
+                            "agrivib: job {id}: the job left this worker before its result came \
+                             (dismissed, failed, or its lease expired and another worker took \
+                             it): the late result is discarded"
+                        );
+                    }
+                    return;
+                }
+                Ok(Stored::Refused(reason)) => {
+                    break format!("the result was not stored: {reason}")
+                }
+                Err(e)
+                    if lease.is_some()
+                        && e.is_disk_trouble()
+                        && first_try.elapsed() < RESULT_WRITE_RETRY =>
+                {
+                    std::thread::sleep(SHARED_POLL_INTERVAL);
+                }
+                Err(e) => break format!("the result could not be stored: {e}"),
+            }
         };
         crate::note!("agrivib: job {id}: {reason}");
-        if let Err(e) = self.store.fail(id, &reason) {
+        if let Err(e) = self.store.fail_held(id, lease, &reason) {
             // The disk refused that too: the job reads as failed, and the store's probe writes
             // it when the disk takes writes again (or the next start runs it again).
             crate::note!("agrivib: job {id}: recording its failure: {e}");
@@ -495,10 +777,7 @@ impl Queue {
             .scenario(id)
             .map_err(|e| e.to_string())?
             .ok_or("the job's scenario is missing from the store")?;
-        let document: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| format!("the stored scenario is not JSON: {e}"))?;
-        Scenario::from_value(&document)
-            .map_err(|e| format!("the stored scenario is no longer valid: {e}"))
+        parse_stored_scenario(&text)
     }
 
     /// Keeps a moving mean of run times for the `Retry-After` estimate.
@@ -510,6 +789,14 @@ impl Queue {
                 Some((mean * 4 + sample) / 5)
             });
     }
+}
+
+/// A scenario as stored with its job (JSON), parsed and checked again.
+fn parse_stored_scenario(text: &str) -> Result<Scenario, String> {
+    let document: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("the stored scenario is not JSON: {e}"))?;
+    Scenario::from_value(&document)
+        .map_err(|e| format!("the stored scenario is no longer valid: {e}"))
 }
 
 /// Name of the stored part a channel's plot reads ([`result_parts`]).

@@ -9,7 +9,8 @@
 //! [`PROBE_INTERVAL`]) clears it once a test write succeeds and [`RESUME_FREE_BYTES`] are free.
 //! A result refused for the quota makes the store *full* (507) until a job is deleted.
 
-use super::{lock, Store, StoreError};
+use super::sqlite::lock;
+use super::{SqliteStore, StoreError};
 use rusqlite::{Connection, ErrorCode};
 use std::collections::HashMap;
 use std::path::Path;
@@ -189,7 +190,7 @@ pub fn checkpoint(connection: &Connection) -> rusqlite::Result<()> {
     connection.query_row("PRAGMA wal_checkpoint(TRUNCATE)", [], |_| Ok(()))
 }
 
-impl Store {
+impl SqliteStore {
     /// Records disk trouble when `result` failed for the disk; passes it on.
     pub(super) fn watch<T>(&self, result: Result<T, StoreError>) -> Result<T, StoreError> {
         if let Err(StoreError::Sql(e)) = &result {
@@ -310,7 +311,7 @@ impl Store {
     }
 
     /// Remembers a job's failure that the store could not write; it reads as failed and is
-    /// written by the next [`Store::probe`].
+    /// written by the next [`SqliteStore::probe`].
     pub fn defer_failure(&self, id: &str, reason: &str) {
         hold(&self.health.pending_failures).insert(id.to_string(), reason.to_string());
     }
