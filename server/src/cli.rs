@@ -1,16 +1,17 @@
-//! The command line (clap): `agrivib serve`, `agrivib run`, `agrivib scenarios`,
-//! `agrivib paper`.
+//! The command line (clap): `agrivib serve`, `agrivib worker`, `agrivib run`,
+//! `agrivib scenarios`, `agrivib paper`.
 //!
 //! Exit status: 0 done; 2 a mistake in the command line or in the scenario (the message on
 //! stderr names the field and the value); 1 the run failed or the output could not be written.
 
 use crate::serve::{serve, ServeOptions};
+use crate::worker::{work, WorkerOptions};
 use agrivib_scenarios::{
     merge_patch, parse_json, preset_names, request::preset_scenario, run, FieldError,
     ScenarioRequest, ScenarioResult,
 };
 use anyhow::Context;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -29,6 +30,10 @@ pub enum Command {
     /// Serve the scenario API over HTTP (jobs stored in DIR/agrivib.sqlite3); prints
     /// `listening on http://ADDR` on stdout once it listens
     Serve(ServeOptions),
+    /// Run the jobs of a PostgreSQL store shared with `serve --database` (serves only
+    /// /healthz, with --addr); prints `listening on http://ADDR` or `working on URL` once it
+    /// takes jobs
+    Worker(WorkerOptions),
     /// Run one scenario and print its results JSON on stdout
     Run(RunOptions),
     /// List the presets (built into the binary from scenarios/presets/)
@@ -82,9 +87,10 @@ fn input_error(source: &str, e: FieldError) -> Failure {
 /// Parses the command line and runs the command; clap prints usage errors itself (exit 2)
 /// and `--help` / `--version` (exit 0).
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = checked(Cli::try_parse()).unwrap_or_else(|e| e.exit());
     let outcome = match cli.command {
         Command::Serve(options) => serve(options).map_err(Failure::from),
+        Command::Worker(options) => work(options).map_err(Failure::from),
         Command::Run(options) => run_command(&options),
         Command::Scenarios => {
             list_presets();
@@ -99,6 +105,19 @@ pub fn main() -> ExitCode {
             ExitCode::from(f.status)
         }
     }
+}
+
+/// The parsed command line, or the usage error of options that do not go together.
+fn checked(parsed: Result<Cli, clap::Error>) -> Result<Cli, clap::Error> {
+    let cli = parsed?;
+    if let Command::Serve(options) = &cli.command {
+        if let Some(conflict) = options.conflict() {
+            let mut command = Cli::command();
+            let serve = command.find_subcommand_mut("serve").expect("serve");
+            return Err(serve.error(clap::error::ErrorKind::ValueValidation, conflict));
+        }
+    }
+    Ok(cli)
 }
 
 fn list_presets() {
@@ -190,7 +209,6 @@ fn paper(dir: &Path) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::CommandFactory;
 
     #[test]
     fn the_parser_is_consistent() {
@@ -199,7 +217,11 @@ mod tests {
 
     #[test]
     fn serve_options_parse_and_refuse_nonsense() {
-        let parse = |s: &str| Cli::try_parse_from(format!("agrivib serve {s}").split_whitespace());
+        let parse = |s: &str| {
+            checked(Cli::try_parse_from(
+                format!("agrivib serve {s}").split_whitespace(),
+            ))
+        };
         let Command::Serve(o) =
             parse("--addr 127.0.0.1:0 --workers=3 --queue-capacity 5 --job-timeout-s 9")
                 .unwrap()
@@ -221,6 +243,32 @@ mod tests {
             let e = parse(bad).unwrap_err();
             assert_eq!(e.exit_code(), 2, "{bad}");
         }
+        let Command::Serve(o) = parse("--workers 0 --database postgres://u@h/db")
+            .unwrap()
+            .command
+        else {
+            panic!("serve")
+        };
+        assert_eq!(o.queue().workers, 0, "the API only, over a shared store");
+    }
+
+    #[test]
+    fn worker_needs_a_database() {
+        let parse = |s: &str| Cli::try_parse_from(format!("agrivib worker {s}").split_whitespace());
+        let Command::Worker(o) = parse("--database postgres://u@h/db --workers 3 --lease-s 2")
+            .unwrap()
+            .command
+        else {
+            panic!("worker")
+        };
+        assert_eq!((o.workers, o.lease_s), (Some(3), 2));
+        if std::env::var_os(crate::serve::DATABASE_ENV).is_none() {
+            assert_eq!(parse("--workers 3").unwrap_err().exit_code(), 2);
+        }
+        assert_eq!(
+            parse("--database x --workers 0").unwrap_err().exit_code(),
+            2
+        );
     }
 
     #[test]

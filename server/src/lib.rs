@@ -1,11 +1,12 @@
 //! agrivib's binary crate: the HTTP service, the job store and queue, and the command line,
 //! over the scenario engine (`agrivib-scenarios`) and the report (`agrivib-report`).
 //!
-//! - [`cli`]: `agrivib serve | run | scenarios | paper` (clap).
+//! - [`cli`]: `agrivib serve | worker | run | scenarios | paper` (clap).
 //! - [`serve`]: the service's options and life.
 //! - [`http`]: routes, problem documents, authentication, OpenAPI.
 //! - [`queue`]: the bounded queue and its worker threads.
-//! - [`store`]: the SQLite job store.
+//! - [`worker`]: `agrivib worker`, running the jobs of a shared (PostgreSQL) store.
+//! - [`store`]: the job store, SQLite or PostgreSQL.
 //! - [`web`]: the browser page at `/`.
 
 /// `eprintln!` that never panics: stderr may be a file on the very disk that is full, and a
@@ -24,3 +25,4 @@ pub mod queue;
 pub mod serve;
 pub mod store;
 pub mod web;
+pub mod worker;

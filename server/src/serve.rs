@@ -17,6 +17,7 @@ use crate::queue::{Queue, QueueSettings, DEFAULT_JOB_TIME_LIMIT_S, DEFAULT_QUEUE
 use crate::store::space::{
     StoreLimits, DEFAULT_MAX_RESULT_MB, DEFAULT_MAX_STORE_MB, PROBE_INTERVAL,
 };
+use crate::store::postgres::DEFAULT_LEASE_S;
 use crate::store::Store;
 use anyhow::Context;
 use std::io::Write;
@@ -31,6 +32,8 @@ pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
 pub const DEFAULT_DATA_DIR: &str = "data";
 /// The environment variable that sets the bearer token when `--token` is not given.
 pub const TOKEN_ENV: &str = "AGRIVIB_TOKEN";
+/// The environment variable that names the PostgreSQL database when `--database` is not given.
+pub const DATABASE_ENV: &str = "AGRIVIB_DATABASE_URL";
 /// Finished jobs and their results are deleted this long after they finish, h (0: never).
 pub const DEFAULT_RETENTION_H: u64 = 7 * 24;
 /// How often finished jobs past their retention are deleted.
@@ -49,11 +52,16 @@ pub struct ServeOptions {
     /// Where the job store lives
     #[arg(long, value_name = "DIR", default_value = DEFAULT_DATA_DIR)]
     pub data_dir: PathBuf,
+    /// Keep the jobs in this PostgreSQL database instead of DIR, one queue shared with other
+    /// servers and `agrivib worker`s (postgres://USER@HOST/DB)
+    #[arg(long, value_name = "URL", env = DATABASE_ENV, hide_env_values = true)]
+    pub database: Option<String>,
     /// Bearer token that every API endpoint (not /healthz, not the page at /) requires
     #[arg(long, env = TOKEN_ENV, hide_env_values = true, value_parser = non_empty)]
     pub token: Option<String>,
-    /// Worker threads running scenarios [default: the number of cores]
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    /// Worker threads running scenarios (0: none, the API only; with --database) [default: the
+    /// number of cores]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(0..=1024))]
     pub workers: Option<u16>,
     /// Jobs waiting at most; beyond it 503
     #[arg(long, value_name = "N", default_value_t = DEFAULT_QUEUE_CAPACITY as u32,
@@ -63,6 +71,11 @@ pub struct ServeOptions {
     #[arg(long, value_name = "S", default_value_t = DEFAULT_JOB_TIME_LIMIT_S,
           value_parser = clap::value_parser!(u64).range(1..=7 * 24 * 3600))]
     pub job_timeout_s: u64,
+    /// With --database: a running job whose worker has not reported for this long goes to
+    /// another worker, s
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_LEASE_S,
+          value_parser = clap::value_parser!(u64).range(1..=3600))]
+    pub lease_s: u64,
     /// Finished jobs are deleted this long after they finish, h (0: never)
     #[arg(long, value_name = "H", default_value_t = DEFAULT_RETENTION_H,
           value_parser = clap::value_parser!(u64).range(0..=100 * 365 * 24))]
@@ -129,9 +142,32 @@ impl ServeOptions {
     }
 }
 
+impl ServeOptions {
+    /// Why these options do not go together, if they do not (clap checks each alone).
+    pub fn conflict(&self) -> Option<String> {
+        (self.workers == Some(0) && self.database.is_none()).then(|| {
+            "invalid value '0' for '--workers <N>': a server without --database runs its own \
+             jobs, so it needs at least 1 worker (0, the API only, is for a shared database)"
+                .to_string()
+        })
+    }
+
+    /// The store these options name: the PostgreSQL database, or the SQLite file in DIR.
+    pub fn open_store(&self) -> Result<Store, crate::store::StoreError> {
+        match &self.database {
+            Some(url) => Store::connect(
+                url,
+                self.store_limits(),
+                Duration::from_secs(self.lease_s),
+            ),
+            None => Store::open_with(&self.data_dir, self.store_limits()),
+        }
+    }
+}
+
 /// Serves until SIGINT or SIGTERM; prints `listening on http://ADDR` on stdout once it listens.
 pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
-    let store = Arc::new(Store::open_with(&options.data_dir, options.store_limits())?);
+    let store = Arc::new(options.open_store()?);
     let queue = Queue::start(Arc::clone(&store), options.queue())?;
     if options.token.is_none() && !options.addr.ip().is_loopback() {
         crate::note!(
@@ -172,7 +208,7 @@ pub fn serve(options: ServeOptions) -> anyhow::Result<()> {
 
 /// Serves until SIGINT or SIGTERM, then drains the connections and stops the workers at the
 /// same time, within [`SHUTDOWN_BUDGET`].
-async fn serve_until_signal(
+pub(crate) async fn serve_until_signal(
     listener: tokio::net::TcpListener,
     router: axum::Router,
     settings: ConnectionSettings,
@@ -214,7 +250,7 @@ async fn retention_sweeper(store: Arc<Store>, retention_h: u64) {
 }
 
 /// Probes the store while it is in trouble (and writes the failures the disk refused).
-async fn store_prober(store: Arc<Store>) {
+pub(crate) async fn store_prober(store: Arc<Store>) {
     let mut tick = tokio::time::interval(PROBE_INTERVAL);
     loop {
         tick.tick().await;
@@ -225,7 +261,7 @@ async fn store_prober(store: Arc<Store>) {
     }
 }
 
-async fn shutdown_signal() {
+pub(crate) async fn shutdown_signal() {
     let interrupt = tokio::signal::ctrl_c();
     #[cfg(unix)]
     {
