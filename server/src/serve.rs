@@ -14,10 +14,10 @@ use crate::http::conn::{
 use crate::http::limits::HEALTH_PATH;
 use crate::http::{router, App};
 use crate::queue::{Queue, QueueSettings, DEFAULT_JOB_TIME_LIMIT_S, DEFAULT_QUEUE_CAPACITY};
+use crate::store::postgres::DEFAULT_LEASE_S;
 use crate::store::space::{
     StoreLimits, DEFAULT_MAX_RESULT_MB, DEFAULT_MAX_STORE_MB, PROBE_INTERVAL,
 };
-use crate::store::postgres::DEFAULT_LEASE_S;
 use crate::store::Store;
 use anyhow::Context;
 use std::io::Write;
@@ -155,11 +155,9 @@ impl ServeOptions {
     /// The store these options name: the PostgreSQL database, or the SQLite file in DIR.
     pub fn open_store(&self) -> Result<Store, crate::store::StoreError> {
         match &self.database {
-            Some(url) => Store::connect(
-                url,
-                self.store_limits(),
-                Duration::from_secs(self.lease_s),
-            ),
+            Some(url) => {
+                Store::connect(url, self.store_limits(), Duration::from_secs(self.lease_s))
+            }
             None => Store::open_with(&self.data_dir, self.store_limits()),
         }
     }

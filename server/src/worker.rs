@@ -96,8 +96,7 @@ pub fn work(options: WorkerOptions) -> anyhow::Result<()> {
                 let router = axum::Router::new()
                     .route(HEALTH_PATH, axum::routing::get(catalog::health))
                     .with_state(app);
-                serve_until_signal(listener, router, ConnectionSettings::default(), &queue)
-                    .await;
+                serve_until_signal(listener, router, ConnectionSettings::default(), &queue).await;
             }
             None => {
                 println!("working on {}", shown.unwrap_or_default());

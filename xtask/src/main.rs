@@ -5,10 +5,12 @@
 //!   `binaries/` of FMUs built on other platforms (`merge BASE.fmu OTHER.fmu ...` alone).
 //! - `cross-check`: the FMI cross-check package under `target/cross-check/`.
 //! - `test`: install the Debian tools the suites use (curl, jq, binutils, chromium and
-//!   chromium-driver) when missing, build everything, make `.venv` (numpy, scipy, fmpy,
-//!   pytest) if missing, run the Rust tests and the Python cross-checks; fail if any suite
-//!   fails or runs no test.
-//! - `bench`: the benchmarks (model stepping, road synthesis, the FMU's C ABI, fmpy, server).
+//!   chromium-driver, postgresql) when missing, build everything, make `.venv` (numpy, scipy,
+//!   fmpy, pytest) if missing, run the Rust tests, the server suites again on PostgreSQL
+//!   (`AGRIVIB_TEST_STORE=postgres`), and the Python cross-checks; fail if any suite fails or
+//!   runs no test.
+//! - `bench`: the benchmarks (model stepping, road synthesis, the FMU's C ABI, fmpy, server,
+//!   the job store on SQLite beside PostgreSQL with 1, 2 and 4 workers).
 //! - `paper`: regenerate `docs/paper/report.md` and its figures.
 
 use std::fs;
@@ -425,6 +427,59 @@ const DEBIAN_TOOLS: [(&str, &str); 5] = [
     ("chromedriver", "chromium-driver"),
 ];
 
+/// The server suites run a second time with the PostgreSQL store (the first run, with the
+/// workspace's tests, is on SQLite); the store tests of the SQLite file itself (its lock,
+/// integrity checks, disk and VACUUM) are SQLite's only, and `cluster.rs` is PostgreSQL's.
+const POSTGRES_SUITES: [&str; 3] = ["http", "http_restart", "server_cancel"];
+
+/// Whether PostgreSQL's `initdb` is there (on PATH or in Debian's /usr/lib/postgresql/*/bin),
+/// as the tests' cluster harness looks for it.
+fn has_initdb() -> bool {
+    let on_path = Command::new("sh")
+        .args(["-c", "command -v initdb"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    on_path
+        || fs::read_dir("/usr/lib/postgresql")
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .any(|e| e.path().join("bin").join("initdb").exists())
+            })
+            .unwrap_or(false)
+}
+
+/// Installs Debian's postgresql when initdb is missing, as root with apt; otherwise fails
+/// saying what to install (no test is skipped for want of a database).
+fn ensure_postgres() -> Result<(), String> {
+    if has_initdb() {
+        return Ok(());
+    }
+    let apt = Command::new("sh")
+        .args(["-c", "command -v apt-get"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !is_root() || !apt {
+        return Err(
+            "PostgreSQL's initdb is missing and cannot be installed here (needs root and apt): \
+             install PostgreSQL 13 or newer (Debian: apt-get install postgresql), or set \
+             AGRIVIB_PG_BIN to the directory holding initdb"
+                .into(),
+        );
+    }
+    let mut install = Command::new("sh");
+    install.args([
+        "-c",
+        "apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q postgresql",
+    ]);
+    run(install, "install postgresql from Debian's packages")?;
+    if has_initdb() {
+        Ok(())
+    } else {
+        Err("postgresql installed, but no initdb in /usr/lib/postgresql/*/bin".into())
+    }
+}
+
 /// Installs the Debian packages of the tools that are missing (as root, or through sudo), so
 /// that no suite is skipped for want of one.
 fn ensure_tools() -> Result<(), String> {
@@ -521,6 +576,7 @@ fn cargo_tests_passed(output: &str) -> usize {
 
 fn test() -> Result<(), String> {
     ensure_tools()?;
+    ensure_postgres()?;
     let fmu = package_fmu()?;
     let mut build = cargo();
     build.args(["build", "--release", "--workspace", "--all-targets"]);
@@ -535,6 +591,18 @@ fn test() -> Result<(), String> {
     if rust_passed == 0 {
         return Err("the Rust suites ran no test".into());
     }
+    let mut on_postgres = cargo();
+    on_postgres.args(["test", "--release", "-p", "agrivib-tests"]);
+    for suite in POSTGRES_SUITES {
+        on_postgres.args(["--test", suite]);
+    }
+    suite_env(&mut on_postgres, &fmu, &python);
+    on_postgres.env("AGRIVIB_TEST_STORE", "postgres");
+    let out = run_captured(on_postgres, "the server suites on PostgreSQL")?;
+    let postgres_passed = cargo_tests_passed(&out);
+    if postgres_passed == 0 {
+        return Err("the server suites on PostgreSQL ran no test".into());
+    }
 
     let mut pytest = Command::new(&python);
     pytest
@@ -543,11 +611,16 @@ fn test() -> Result<(), String> {
     suite_env(&mut pytest, &fmu, &python);
     // pytest exits 5 when it collects no test: that is a failure here too.
     run(pytest, "Python cross-checks")?;
-    println!("xtask test: {rust_passed} Rust tests passed; Python cross-checks passed");
+    println!(
+        "xtask test: {rust_passed} Rust tests passed, {postgres_passed} again on PostgreSQL; \
+         Python cross-checks passed"
+    );
     Ok(())
 }
 
 fn bench() -> Result<(), String> {
+    // The cluster benchmark runs a PostgreSQL cluster of its own.
+    ensure_postgres()?;
     let fmu = package_fmu()?;
     let mut server = cargo();
     server.args(["build", "--release", "-p", "agrivib"]);

@@ -152,6 +152,8 @@ pub struct PgStore {
     lease: Duration,
     /// Why the database cannot be used now (the last connection failure), if it cannot.
     trouble: Mutex<Option<String>>,
+    /// Why the quota is used up, as this process last found it (new jobs get 507).
+    full: Mutex<Option<String>>,
 }
 
 fn hold<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -220,6 +222,7 @@ impl PgStore {
             limits,
             lease,
             trouble: Mutex::new(None),
+            full: Mutex::new(None),
         };
         let mut client = store
             .dedicated_connection()
@@ -293,7 +296,28 @@ impl PgStore {
 
     /// Why the store cannot take work now, if it cannot.
     pub fn condition(&self) -> Option<Condition> {
-        hold(&self.trouble).clone().map(Condition::Trouble)
+        if let Some(reason) = hold(&self.trouble).clone() {
+            return Some(Condition::Trouble(reason));
+        }
+        hold(&self.full).clone().map(Condition::Full)
+    }
+
+    /// Refuses new jobs while the tables hold the quota or more (whichever process stored
+    /// the results that filled it).
+    fn check_quota(&self) -> Result<(), StoreError> {
+        let used = self.used_bytes()?;
+        if used < self.limits.max_store_bytes {
+            *hold(&self.full) = None;
+            return Ok(());
+        }
+        let reason = format!(
+            "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb); delete \
+             finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
+            used as f64 / 1e6,
+            self.limits.max_store_bytes as f64 / 1e6
+        );
+        *hold(&self.full) = Some(reason.clone());
+        Err(StoreError::Full(reason))
     }
 
     pub fn key_target(&self, key: IdempotencyKey<'_>) -> Result<KeyTarget, StoreError> {
@@ -312,6 +336,14 @@ impl PgStore {
         key: Option<IdempotencyKey<'_>>,
     ) -> Result<KeyTarget, StoreError> {
         let now = now_ms();
+        if let Some(key) = key {
+            // A replay is answered whatever the quota; new jobs only when it has room.
+            let target = self.key_target(key)?;
+            if target != KeyTarget::Free {
+                return Ok(target);
+            }
+        }
+        self.check_quota()?;
         self.with(|client| {
             let mut tx = client.transaction()?;
             if let Some(key) = key {
@@ -545,6 +577,12 @@ impl PgStore {
         }
         let used = self.used_bytes().unwrap_or(0);
         if used.saturating_add(bytes) > limits.max_store_bytes {
+            *hold(&self.full) = Some(format!(
+                "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb); \
+                 delete finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
+                used as f64 / MB,
+                limits.max_store_bytes as f64 / MB
+            ));
             return Some(format!(
                 "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb) and \
                  this result takes {:.1} MB; delete finished jobs (DELETE /v1/jobs/{{id}}) or \
@@ -557,8 +595,29 @@ impl PgStore {
         None
     }
 
+    /// The bytes of the stored documents (scenarios, results and their parts): what the quota
+    /// counts. Not the tables' size, which PostgreSQL does not shrink at a delete (the space is
+    /// reused by later rows), so that a delete frees quota at once, as on SQLite.
     fn used_bytes(&self) -> Result<u64, StoreError> {
         self.with(|client| {
+            let bytes: i64 = client
+                .query_one(
+                    "SELECT ((SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM jobs)
+                         + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM results)
+                         + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM result_parts)
+                         )::bigint",
+                    &[],
+                )?
+                .get(0);
+            Ok(bytes.max(0) as u64)
+        })
+    }
+
+    /// The store's sizes: the documents' bytes (the quota counts them) and the tables' size
+    /// on the database's disk (which this process cannot see the free space of).
+    pub fn usage(&self) -> Result<StoreUsage, StoreError> {
+        let used = self.used_bytes()?;
+        let on_disk = self.with(|client| {
             let bytes: i64 = client
                 .query_one(
                     "SELECT (pg_total_relation_size('jobs') + pg_total_relation_size('results')
@@ -568,16 +627,11 @@ impl PgStore {
                 )?
                 .get(0);
             Ok(bytes.max(0) as u64)
-        })
-    }
-
-    /// The store's sizes: the tables' (the quota counts them); the disk is the database's.
-    pub fn usage(&self) -> Result<StoreUsage, StoreError> {
-        let used = self.used_bytes()?;
+        })?;
         Ok(StoreUsage {
             used_bytes: used,
             max_bytes: self.limits.max_store_bytes,
-            file_bytes: used,
+            file_bytes: on_disk,
             free_disk_bytes: None,
         })
     }
@@ -645,6 +699,7 @@ impl PgStore {
             tx.execute("DELETE FROM idempotency_keys WHERE job_id = $1", &[&id])?;
             let changed = tx.execute("DELETE FROM jobs WHERE id = $1", &[&id])?;
             tx.commit()?;
+            *hold(&self.full) = None;
             Ok(changed == 1)
         })
     }

@@ -2,10 +2,13 @@
 //! HTTP; shared by `http.rs`, `http_restart.rs` and `benches/server_load.rs`.
 //!
 //! Every wait here is bounded in time, and every server is killed when its handle drops.
+//! With `AGRIVIB_TEST_STORE=postgres` every server keeps its jobs in a database of a
+//! throw-away PostgreSQL cluster ([`postgres`]) instead of its data directory's SQLite file.
 
 #![allow(dead_code)]
 
 pub mod contract;
+pub mod postgres;
 
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader};
@@ -290,9 +293,13 @@ impl Server {
             .arg(data_dir)
             .args(args)
             .env_remove("AGRIVIB_TOKEN")
+            .env_remove("AGRIVIB_DATABASE_URL")
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(log);
+        if postgres::testing_postgres() && !args.contains(&"--database") {
+            command.args(["--database", &postgres::database_for(data_dir)]);
+        }
         for (name, value) in env {
             command.env(name, value);
         }

@@ -1,0 +1,342 @@
+//! The job queue on PostgreSQL with stateless workers: one API-only server
+//! (`serve --database … --workers 0`) and three `agrivib worker` processes on a throw-away
+//! PostgreSQL cluster. Every job runs exactly once to completion; a worker killed, or stopped
+//! past its lease, loses its job to another and its late result is discarded; a database
+//! restart is survived; with no worker, jobs wait accepted; a newer schema is refused.
+//!
+//! The tests run one at a time (they share two cores and a short lease, which a starved
+//! process would lose spuriously).
+
+mod cluster_support;
+mod server_support;
+
+use cluster_support::{job_column, wait_all_finished, Setup, Worker};
+use serde_json::{json, Value};
+use server_support::postgres::{shared, Cluster};
+use server_support::{binary, short_random_road, without_timings, RANDOM_ROAD};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// The lease of every process here, s: short, so that a lost worker's job moves soon.
+const LEASE_S: u64 = 3;
+const FINISH: Duration = Duration::from_secs(180);
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A job that runs a few seconds here, long enough to act on a worker while it runs it.
+fn long_job() -> Value {
+    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 40, "settle_s": 1}})
+}
+
+/// `agrivib run` of a scenario document.
+fn cli_result(dir: &std::path::Path, scenario: &Value) -> Value {
+    let file = dir.join("scenario.json");
+    std::fs::write(&file, scenario.to_string()).unwrap();
+    let output = std::process::Command::new(binary())
+        .arg("run")
+        .arg(&file)
+        .output()
+        .expect("run agrivib run");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+/// Polls (bounded) until the job's status is `wanted`.
+fn wait_status(setup: &Setup, id: &str, wanted: &str, timeout: Duration) -> Value {
+    let client = setup.client();
+    let deadline = Instant::now() + timeout;
+    loop {
+        let status = client.status(id);
+        if status["status"] == wanted {
+            return status;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "job {id} not {wanted} within {timeout:?}: {status}\n{}",
+            setup.logs()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn sixty_jobs_all_run_once_to_completion_across_three_workers() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let setup = Setup::start(cluster, "sixty", 3, 1, LEASE_S);
+    let client = setup.client();
+    let ids: Vec<String> = (0..60)
+        .map(|i| client.submit(&short_random_road(1.0 + (i % 3) as f64 * 0.5)))
+        .collect();
+    let finished = wait_all_finished(&client, &ids, FINISH);
+    for status in &finished {
+        assert_eq!(status["status"], "successful", "{status}\n{}", setup.logs());
+    }
+    let database = setup.database.rsplit('/').next().unwrap();
+    let query = |sql: &str| cluster.psql_on(database, sql).unwrap();
+    assert_eq!(query("SELECT COUNT(*) FROM jobs"), "60");
+    assert_eq!(
+        query("SELECT COUNT(*) FROM jobs WHERE attempts <> 1"),
+        "0",
+        "every job was started exactly once"
+    );
+    assert_eq!(
+        query("SELECT COUNT(*) FROM results"),
+        "60",
+        "one result per job"
+    );
+    let workers: usize = query("SELECT COUNT(DISTINCT worker_id) FROM jobs")
+        .parse()
+        .unwrap();
+    assert!(
+        workers >= 2,
+        "the jobs were spread over the workers ({workers} took any)"
+    );
+}
+
+#[test]
+fn a_job_of_a_killed_worker_is_finished_by_another_after_its_lease() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let mut setup = Setup::start(cluster, "kill9", 3, 1, LEASE_S);
+    let client = setup.client();
+    let scenario = long_job();
+    let id = client.submit(&scenario);
+    wait_status(&setup, &id, "running", FINISH);
+    let victim = setup
+        .holder(cluster, &id)
+        .expect("one of our workers holds the job");
+    let killed_at = Instant::now();
+    setup.workers[victim].kill9();
+    let status = wait_status(&setup, &id, "successful", FINISH);
+    assert!(
+        killed_at.elapsed() >= Duration::from_secs(LEASE_S) / 2,
+        "the job moved before its lease could pass: {status}"
+    );
+    let finisher = setup
+        .holder(cluster, &id)
+        .expect("one of our workers finished it");
+    assert_ne!(finisher, victim);
+    assert_eq!(job_column(cluster, &setup.database, &id, "attempts"), "2");
+    let stored = client.get(&format!("/v1/jobs/{id}/results")).json();
+    assert_eq!(
+        without_timings(stored),
+        without_timings(cli_result(&setup.dir.0, &scenario))
+    );
+}
+
+#[test]
+fn a_worker_stopped_past_its_lease_has_its_late_result_discarded() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let setup = Setup::start(cluster, "sigstop", 3, 1, LEASE_S);
+    let client = setup.client();
+    let scenario = long_job();
+    let id = client.submit(&scenario);
+    wait_status(&setup, &id, "running", FINISH);
+    let stopped = setup
+        .holder(cluster, &id)
+        .expect("one of our workers holds the job");
+    setup.workers[stopped].stop_signal();
+    wait_status(&setup, &id, "successful", FINISH);
+    let finisher = setup
+        .holder(cluster, &id)
+        .expect("one of our workers finished it");
+    assert_ne!(finisher, stopped, "another worker finished the job");
+    let stored = client.get(&format!("/v1/jobs/{id}/results")).body;
+    setup.workers[stopped].continue_signal();
+    // Its next write (a progress report, or the result) finds the lease gone.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let log = loop {
+        let log = setup.workers[stopped].log_text();
+        if log.contains("late result is discarded") || log.contains("no longer this worker's") {
+            break log;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the stopped worker never noticed:\n{}",
+            setup.logs()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(log.contains(&id), "{log}");
+    std::thread::sleep(Duration::from_millis(500));
+    let after = client.get(&format!("/v1/jobs/{id}/results")).body;
+    assert_eq!(
+        after, stored,
+        "the stored result is the other worker's, unchanged"
+    );
+    assert_eq!(
+        job_column(cluster, &setup.database, &id, "worker_id")
+            .rsplit(':')
+            .next()
+            .unwrap(),
+        setup.workers[finisher].pid().to_string()
+    );
+    let stored: Value = serde_json::from_str(&stored).unwrap();
+    assert_eq!(
+        without_timings(stored),
+        without_timings(cli_result(&setup.dir.0, &scenario))
+    );
+    // The worker that came back takes work again.
+    let next = client.submit(&short_random_road(1.0));
+    wait_status(&setup, &next, "successful", FINISH);
+}
+
+#[test]
+fn a_database_restart_mid_run_is_survived_by_every_job() {
+    let _turn = one_at_a_time();
+    let cluster = Cluster::start("restart");
+    let setup = Setup::start(&cluster, "restart", 3, 1, LEASE_S);
+    let client = setup.client();
+    let ids: Vec<String> = (0..12)
+        .map(|_| {
+            client.submit(
+                &json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 12, "settle_s": 1}}),
+            )
+        })
+        .collect();
+    wait_status(&setup, &ids[0], "running", FINISH);
+    cluster.stop_server();
+    // While the database is away the server answers 503, never 500.
+    let health = client.get("/healthz");
+    assert_eq!(health.status, 503, "{}", health.body);
+    assert_eq!(
+        client.post_json("/v1/jobs", &short_random_road(1.0)).status,
+        503
+    );
+    std::thread::sleep(Duration::from_secs(1));
+    cluster.start_server();
+    let finished = wait_all_finished(&client, &ids, FINISH);
+    for status in &finished {
+        assert_eq!(status["status"], "successful", "{status}\n{}", setup.logs());
+    }
+    let late = client.submit(&short_random_road(1.0));
+    wait_status(&setup, &late, "successful", FINISH);
+    assert_eq!(client.get("/healthz").status, 200);
+}
+
+#[test]
+fn with_every_worker_stopped_jobs_wait_accepted_until_one_comes_back() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let mut setup = Setup::start(cluster, "noworker", 3, 1, LEASE_S);
+    let client = setup.client();
+    let running = client.submit(&long_job());
+    wait_status(&setup, &running, "running", FINISH);
+    // SIGTERM: each worker hands its job back (lease released) and exits.
+    for worker in &mut setup.workers {
+        assert!(
+            worker.terminate(Duration::from_secs(10)),
+            "a worker did not stop on SIGTERM"
+        );
+    }
+    let handed_back = client.status(&running);
+    assert_eq!(handed_back["status"], "accepted", "{handed_back}");
+    assert_eq!(
+        job_column(cluster, &setup.database, &running, "attempts"),
+        "0"
+    );
+    let waiting: Vec<String> = (0..3)
+        .map(|_| client.submit(&short_random_road(1.0)))
+        .collect();
+    std::thread::sleep(Duration::from_secs(LEASE_S + 1));
+    for id in waiting.iter().chain([&running]) {
+        assert_eq!(client.status(id)["status"], "accepted");
+    }
+    assert_eq!(client.get("/healthz").json()["queue"]["waiting"], 4);
+    setup.workers[0].restart();
+    let all: Vec<String> = waiting.iter().cloned().chain([running]).collect();
+    for status in wait_all_finished(&client, &all, FINISH) {
+        assert_eq!(status["status"], "successful", "{status}");
+    }
+}
+
+#[test]
+fn a_cancel_reaches_a_job_running_on_a_worker_within_a_progress_report() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let setup = Setup::start(cluster, "cancel", 1, 1, LEASE_S);
+    let client = setup.client();
+    let id = client.submit(&long_job());
+    wait_status(&setup, &id, "running", FINISH);
+    let cancelled_at = Instant::now();
+    assert_eq!(
+        client.delete(&format!("/v1/jobs/{id}")).json()["status"],
+        "dismissed"
+    );
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !setup.workers[0]
+        .log_text()
+        .contains("no longer this worker's")
+    {
+        assert!(
+            Instant::now() < deadline,
+            "the worker never stopped:\n{}",
+            setup.logs()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let noticed = cancelled_at.elapsed();
+    assert!(
+        noticed < Duration::from_secs(2),
+        "noticed after {noticed:?}"
+    );
+    // The one worker thread is free again at once.
+    let next = client.submit(&short_random_road(1.0));
+    wait_status(&setup, &next, "successful", Duration::from_secs(30));
+    assert_eq!(client.status(&id)["status"], "dismissed");
+}
+
+#[test]
+fn an_older_binary_refuses_a_newer_schema_and_a_worker_needs_a_database() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let database = cluster.database("newer_schema");
+    let worker_dir = server_support::TempDir::new("newer-schema");
+    // The first start migrates; then the schema is made "newer" than this binary.
+    drop(Worker::start(
+        &worker_dir.0,
+        0,
+        &database,
+        &["--workers", "1"],
+    ));
+    cluster
+        .psql_on("newer_schema", "INSERT INTO schema_version VALUES (999, 0)")
+        .unwrap();
+    for command in ["serve", "worker"] {
+        let output = std::process::Command::new(binary())
+            .args([command, "--database", &database])
+            .args(if command == "serve" {
+                &["--addr", "127.0.0.1:0"][..]
+            } else {
+                &[][..]
+            })
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{command}: {stderr}");
+        assert!(
+            stderr.contains("schema is version 999, newer than this agrivib's 1"),
+            "{command}: {stderr}"
+        );
+        assert!(!String::from_utf8_lossy(&output.stdout).contains("listening on"));
+    }
+    let output = std::process::Command::new(binary())
+        .arg("worker")
+        .env_remove("AGRIVIB_DATABASE_URL")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--database"));
+}
