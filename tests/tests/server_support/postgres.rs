@@ -41,7 +41,9 @@ pub fn bin_dir() -> PathBuf {
         .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
         .unwrap_or_default();
     if let Some(dir) = on_path.into_iter().find(|d| d.join("initdb").exists()) {
-        return dir;
+        // A link on PATH (`/usr/local/bin/initdb`) to the directory with the rest (psql).
+        let initdb = std::fs::canonicalize(dir.join("initdb")).unwrap_or(dir.join("initdb"));
+        return initdb.parent().map_or(dir, Path::to_path_buf);
     }
     let mut debian: Vec<PathBuf> = std::fs::read_dir("/usr/lib/postgresql")
         .map(|entries| {
@@ -228,12 +230,13 @@ impl Cluster {
     fn wait_ready(&self) {
         let deadline = Instant::now() + READY_TIMEOUT;
         loop {
-            if self.psql("SELECT 1").is_ok() {
-                return;
-            }
+            let error = match self.psql("SELECT 1") {
+                Ok(_) => return,
+                Err(e) => e,
+            };
             assert!(
                 Instant::now() < deadline,
-                "postgres did not take connections within {READY_TIMEOUT:?}: {}",
+                "postgres did not take connections within {READY_TIMEOUT:?} ({error}): {}",
                 std::fs::read_to_string(self.dir.join("postgres.log")).unwrap_or_default()
             );
             std::thread::sleep(Duration::from_millis(50));
