@@ -50,10 +50,13 @@ fn kill_9_with_jobs_in_flight_loses_none() {
         assert!(result.json()["channels"]["a_cab"]["rms"].as_f64().unwrap() > 0.0);
     }
     let log = server.log();
-    assert!(
-        log.contains("recovered") && !log.contains("(0 interrupted"),
-        "a job was caught running: {log}"
-    );
+    // On PostgreSQL the dead server's jobs come back when their lease passes.
+    let caught_running = if server_support::postgres::testing_postgres() {
+        log.contains("whose worker stopped reporting are queued again")
+    } else {
+        log.contains("recovered") && !log.contains("(0 interrupted")
+    };
+    assert!(caught_running, "a job was caught running: {log}");
 }
 
 #[test]

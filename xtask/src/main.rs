@@ -429,8 +429,9 @@ const DEBIAN_TOOLS: [(&str, &str); 5] = [
 
 /// The server suites run a second time with the PostgreSQL store (the first run, with the
 /// workspace's tests, is on SQLite); the store tests of the SQLite file itself (its lock,
-/// integrity checks, disk and VACUUM) are SQLite's only, and `cluster.rs` is PostgreSQL's.
-const POSTGRES_SUITES: [&str; 3] = ["http", "http_restart", "server_cancel"];
+/// integrity checks, disk, VACUUM and quota) are SQLite's only, and `cluster.rs` is
+/// PostgreSQL's.
+const POSTGRES_SUITES: [&str; 4] = ["http", "http_restart", "server_cancel", "server_cost"];
 
 /// Whether PostgreSQL's `initdb` is there (on PATH or in Debian's /usr/lib/postgresql/*/bin),
 /// as the tests' cluster harness looks for it.

@@ -299,6 +299,10 @@ impl Server {
             .stderr(log);
         if postgres::testing_postgres() && !args.contains(&"--database") {
             command.args(["--database", &postgres::database_for(data_dir)]);
+            if !args.contains(&"--lease-s") {
+                // A restart finds the jobs of a killed server once their lease passes.
+                command.args(["--lease-s", &postgres::TEST_LEASE_S.to_string()]);
+            }
         }
         for (name, value) in env {
             command.env(name, value);

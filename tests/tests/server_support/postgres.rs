@@ -27,6 +27,9 @@ pub fn testing_postgres() -> bool {
     }
 }
 
+/// The lease of the servers the suites start on PostgreSQL, s: short, so that a restart
+/// after a kill -9 does not wait the default 30 s, long enough for a loaded machine.
+pub const TEST_LEASE_S: u64 = 5;
 /// How long the cluster may take to accept connections.
 const READY_TIMEOUT: Duration = Duration::from_secs(60);
 /// The cluster's superuser (no password: `trust` on loopback).
