@@ -29,7 +29,7 @@ const JOBS_EACH: usize = 6;
 const LEVEL_TIME_LIMIT: Duration = Duration::from_secs(300);
 
 fn job() -> Value {
-    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 10}})
+    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 10, "settle_s": 1}})
 }
 
 /// Submits, polls to the end, downloads the result; returns the latency.

@@ -15,6 +15,7 @@
 mod backend;
 pub mod integrity;
 pub mod lock;
+pub mod migrations;
 pub mod postgres;
 pub mod space;
 mod sqlite;

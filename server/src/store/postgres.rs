@@ -10,8 +10,8 @@
 //! lease (it was stopped, cut off, or the job was dismissed) changes nothing: its late result
 //! is discarded. A new job is announced with `NOTIFY` (see [`JOBS_CHANNEL`]).
 //!
-//! The schema is versioned ([`MIGRATIONS`]): a start applies the missing migrations under an
-//! advisory lock, and a binary refuses a database whose schema is newer than it knows.
+//! The schema is versioned ([`super::migrations`]): a start applies the missing migrations
+//! under an advisory lock, and a binary refuses a database whose schema is newer than it knows.
 //!
 //! Connections come from a small pool of blocking clients (the `postgres` crate): every store
 //! call already runs off the async runtime (`spawn_blocking` or a worker thread), as the
@@ -19,6 +19,7 @@
 //! so the store reconnects by itself after the database restarts; while it cannot connect,
 //! the store is in trouble (503 with `Retry-After`, `/healthz` degraded).
 
+use super::migrations::migrate;
 use super::space::{Condition, StoreLimits, StoreUsage, Stored};
 use super::{now_ms, IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status, StoreError};
 use postgres::{Client, Config, NoTls, Row, Transaction};
@@ -34,58 +35,8 @@ pub const DEFAULT_LEASE_S: u64 = 30;
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 /// Idle connections kept in the pool, at most.
 const MAX_IDLE_CONNECTIONS: usize = 16;
-/// The key of the advisory lock that migrations are applied under.
-const MIGRATION_LOCK: i64 = 0x6167_7269_7669_62; // "agrivib"
 /// The database's clock, ms since the Unix epoch (leases are on it).
 const DB_NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
-
-/// The schema, one migration per version, applied in order; never edit one that was released,
-/// add the next.
-pub const MIGRATIONS: &[(i32, &str)] = &[(
-    1,
-    "CREATE TABLE jobs (
-        seq            BIGSERIAL PRIMARY KEY,
-        id             TEXT NOT NULL UNIQUE,
-        batch_id       TEXT,
-        process_id     TEXT NOT NULL,
-        scenario       TEXT NOT NULL,
-        status         TEXT NOT NULL,
-        message        TEXT NOT NULL DEFAULT '',
-        progress       INTEGER NOT NULL DEFAULT 0,
-        attempts       INTEGER NOT NULL DEFAULT 0,
-        created_ms     BIGINT NOT NULL,
-        started_ms     BIGINT,
-        finished_ms    BIGINT,
-        updated_ms     BIGINT NOT NULL,
-        worker_id      TEXT,
-        lease_id       TEXT,
-        lease_until_ms BIGINT
-    );
-    CREATE INDEX jobs_by_status ON jobs (status, seq);
-    CREATE INDEX jobs_by_batch ON jobs (batch_id, seq);
-    CREATE TABLE results (
-        job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
-        body   TEXT NOT NULL
-    );
-    CREATE TABLE result_parts (
-        job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-        name   TEXT NOT NULL,
-        body   TEXT NOT NULL,
-        PRIMARY KEY (job_id, name)
-    );
-    CREATE TABLE idempotency_keys (
-        key         TEXT PRIMARY KEY,
-        fingerprint TEXT NOT NULL,
-        job_id      TEXT,
-        batch_id    TEXT,
-        created_ms  BIGINT NOT NULL
-    );",
-)];
-
-/// The schema version this binary makes and reads.
-pub fn schema_version() -> i32 {
-    MIGRATIONS.last().map_or(0, |(version, _)| *version)
-}
 
 const RECORD_COLUMNS: &str =
     "id, batch_id, process_id, status, message, progress, created_ms, started_ms, finished_ms, updated_ms";
@@ -799,38 +750,4 @@ fn key_target(
     } else {
         KeyTarget::Replay(rows.iter().map(record).collect())
     })
-}
-
-/// Applies the missing migrations under an advisory lock (two processes starting at once
-/// apply each once); refuses a schema newer than this binary's.
-fn migrate(client: &mut Client) -> Result<(), StoreError> {
-    let known = schema_version();
-    let mut tx = client.transaction()?;
-    tx.execute("SELECT pg_advisory_xact_lock($1)", &[&MIGRATION_LOCK])?;
-    tx.batch_execute(
-        "CREATE TABLE IF NOT EXISTS schema_version (
-             version    INTEGER PRIMARY KEY,
-             applied_ms BIGINT NOT NULL
-         )",
-    )?;
-    let current: i32 = tx
-        .query_one("SELECT COALESCE(MAX(version), 0) FROM schema_version", &[])?
-        .get(0);
-    if current > known {
-        return Err(StoreError::Schema(format!(
-            "the database's schema is version {current}, newer than this agrivib's {known} \
-             (agrivib {}): a newer agrivib migrated it; run that version (or newer) here too",
-            env!("CARGO_PKG_VERSION")
-        )));
-    }
-    for (version, sql) in MIGRATIONS.iter().filter(|(v, _)| *v > current) {
-        tx.batch_execute(sql)?;
-        tx.execute(
-            "INSERT INTO schema_version (version, applied_ms) VALUES ($1, $2)",
-            &[version, &now_ms()],
-        )?;
-        crate::note!("agrivib: database schema migrated to version {version}");
-    }
-    tx.commit()?;
-    Ok(())
 }
