@@ -14,7 +14,7 @@ pub const DATABASE_FILE: &str = "agrivib.sqlite3";
 /// How long a statement waits for a lock held by another connection, s.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(10);
 
-const SCHEMA: &str = "
+pub(super) const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS jobs (
     seq         INTEGER PRIMARY KEY AUTOINCREMENT,
     id          TEXT NOT NULL UNIQUE,

@@ -1,6 +1,14 @@
 //! The store's own tests: statuses, results and their parts, limits and the quota.
 
+use super::space::{StoreLimits, Stored};
+use super::sqlite::{lock, SCHEMA};
 use super::*;
+use rusqlite::Connection;
+use std::path::PathBuf;
+
+/// These are the SQLite store's own tests (the PostgreSQL store's run in tests/tests/cluster.rs
+/// and, through the server, in the HTTP suites).
+type Store = SqliteStore;
 
 fn temp_store(name: &str) -> (Store, PathBuf) {
     let dir = std::env::temp_dir().join(format!(

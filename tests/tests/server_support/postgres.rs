@@ -136,12 +136,15 @@ pub struct Cluster {
     child: Mutex<Option<Child>>,
 }
 
+/// A command to spawn, and where to send the child.
+type SpawnRequest = (Command, mpsc::Sender<Child>);
+
 /// Starts `postgres` from a thread that never ends, so that the parent-death signal (which
 /// follows the thread that forked) comes only when the test binary exits.
 fn spawn_postgres(mut command: Command) -> Child {
-    static SPAWNER: OnceLock<Mutex<mpsc::Sender<(Command, mpsc::Sender<Child>)>>> = OnceLock::new();
+    static SPAWNER: OnceLock<Mutex<mpsc::Sender<SpawnRequest>>> = OnceLock::new();
     let spawner = SPAWNER.get_or_init(|| {
-        let (sender, requests) = mpsc::channel::<(Command, mpsc::Sender<Child>)>();
+        let (sender, requests) = mpsc::channel::<SpawnRequest>();
         std::thread::spawn(move || {
             for (mut command, reply) in requests {
                 // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
