@@ -39,11 +39,9 @@
 use crate::exact::{
     sin_cos, Discretisation, HarmonicSources, Harmonics, HARMONIC_COUNT, STEP_MATCH_RELATIVE,
 };
-use crate::lift_off::LiftOffTally;
 use crate::parameters::Parameters;
 use crate::simulation::{
-    all_finite, fill_sources, Model, OutputRows, SourcesAt, StepError, TimeSeries, MAX_STEP,
-    PROGRESS_EVERY_SUBSTEPS,
+    all_finite, fill_sources, Model, OutputRows, SourcesAt, StepError, MAX_STEP,
 };
 use crate::state_space::{
     Input, InputMatrix, State, StateMatrix, StateSpace, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
@@ -869,65 +867,4 @@ fn configuration<'a>(
     mask: ContactMask,
 ) -> &'a mut Configuration {
     configurations[mask as usize].get_or_insert_with(|| Box::new(Configuration::new(space, mask)))
-}
-
-/// [`crate::simulation::run_observed`] with unilateral tyres: the lift-off tally counts the
-/// samples at which a wheel is off the road (its total load is then 0, never below).
-pub fn run_observed(
-    model: Arc<Model>,
-    duration_s: f64,
-    sample_rate_hz: f64,
-    channels: &[usize],
-    lift_off_from: Option<usize>,
-    mut progress: impl FnMut(f64) -> bool,
-) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
-    let samples = (duration_s * sample_rate_hz).round() as usize;
-    let h = 1.0 / sample_rate_hz;
-    let recorded = channels.len();
-    let mut rows_of = channels.to_vec();
-    if lift_off_from.is_some() {
-        rows_of.extend((0..WHEEL_COUNT).map(|i| TYRE_TOTAL_OUTPUT + i));
-    }
-    let rows = OutputRows::new(&model.space, &rows_of);
-    let mut tally = lift_off_from.map(|_| LiftOffTally::default());
-    let tally_from = lift_off_from.unwrap_or(usize::MAX);
-    let mut sim = ContactSimulator::new(model);
-    let zero = Input::zeros();
-    let mut values: Vec<Vec<f64>> = channels
-        .iter()
-        .map(|_| Vec::with_capacity(samples + 1))
-        .collect();
-    let mut y = vec![0.0; rows_of.len()];
-    let substeps = sim.model().substeps(h).max(1);
-    let report_every = (samples / 100)
-        .min(PROGRESS_EVERY_SUBSTEPS / substeps)
-        .max(1);
-    for k in 0..=samples {
-        if k > 0 {
-            let h_k = k as f64 * h - sim.time();
-            sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
-        }
-        sim.selected_outputs_into(&zero, &rows, &mut y);
-        for (history, &v) in values.iter_mut().zip(&y[..recorded]) {
-            history.push(v);
-        }
-        if let Some(tally) = tally.as_mut().filter(|_| k >= tally_from) {
-            let off: [bool; WHEEL_COUNT] = std::array::from_fn(|i| sim.contact() & (1 << i) == 0);
-            tally.push_flagged(&y[recorded..], &off);
-        }
-        if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
-            return Ok(None);
-        }
-    }
-    if let Some(tally) = tally.as_mut() {
-        tally.finish();
-    }
-    Ok(Some((
-        TimeSeries {
-            sample_rate_hz,
-            channels: channels.to_vec(),
-            values,
-        },
-        tally,
-    )))
 }

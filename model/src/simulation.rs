@@ -16,6 +16,7 @@ use crate::state_space::{
     Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
     ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT, TYRE_TOTAL_OUTPUT,
 };
+use crate::stepper::Stepper;
 use crate::vehicle::WHEEL_COUNT;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -483,16 +484,6 @@ pub fn run_observed(
     lift_off_from: Option<usize>,
     mut progress: impl FnMut(f64) -> bool,
 ) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
-    if crate::contact::is_unilateral(model.parameters()) {
-        return crate::contact::run_observed(
-            model,
-            duration_s,
-            sample_rate_hz,
-            channels,
-            lift_off_from,
-            progress,
-        );
-    }
     let samples = (duration_s * sample_rate_hz).round() as usize;
     let h = 1.0 / sample_rate_hz;
     let recorded = channels.len();
@@ -503,7 +494,7 @@ pub fn run_observed(
     let rows = OutputRows::new(&model.space, &rows_of);
     let mut tally = lift_off_from.map(|_| LiftOffTally::default());
     let tally_from = lift_off_from.unwrap_or(usize::MAX);
-    let mut sim = Simulator::new(model);
+    let mut sim = Stepper::new(model);
     let zero = Input::zeros();
     let mut values: Vec<Vec<f64>> = channels
         .iter()
@@ -527,7 +518,15 @@ pub fn run_observed(
             history.push(v);
         }
         if let Some(tally) = tally.as_mut().filter(|_| k >= tally_from) {
-            tally.push(&y[recorded..]);
+            match &sim {
+                Stepper::Linear(_) => tally.push(&y[recorded..]),
+                // A wheel in flight has a total load of 0, not below: counted by its contact.
+                Stepper::Unilateral(s) => {
+                    let off: [bool; WHEEL_COUNT] =
+                        std::array::from_fn(|i| s.contact() & (1 << i) == 0);
+                    tally.push_flagged(&y[recorded..], &off);
+                }
+            }
         }
         if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
             return Ok(None);
