@@ -72,7 +72,7 @@ pub(super) fn migrate(client: &mut Client) -> Result<(), StoreError> {
         .get(0);
     if current > known {
         return Err(StoreError::Schema(format!(
-            "the database's schema is version {current}, newer than this agrivib's {known} \
+            "PostgreSQL: the database's schema is version {current}, newer than this agrivib's {known} \
              (agrivib {}): a newer agrivib migrated it; run that version (or newer) here too",
             env!("CARGO_PKG_VERSION")
         )));

@@ -158,8 +158,8 @@ pub enum StoreError {
     /// A PostgreSQL store's statement or connection failed.
     #[error("job store (PostgreSQL): {0}")]
     Postgres(#[from] ::postgres::Error),
-    /// The database's schema is not one this binary knows.
-    #[error("job store (PostgreSQL): {0}")]
+    /// The database's schema is not one this binary knows (the message names the store).
+    #[error("job store: {0}")]
     Schema(String),
     /// The store cannot write now (the disk); try again later.
     #[error("{0}")]

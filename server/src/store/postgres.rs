@@ -175,9 +175,12 @@ impl PgStore {
             trouble: Mutex::new(None),
             full: Mutex::new(None),
         };
-        let mut client = store
-            .dedicated_connection()
-            .map_err(|e| StoreError::Schema(format!("cannot connect to {}: {e}", store.shown)))?;
+        let mut client = store.dedicated_connection().map_err(|e| {
+            StoreError::Schema(format!(
+                "PostgreSQL: cannot connect to {}: {e}",
+                store.shown
+            ))
+        })?;
         migrate(&mut client)?;
         hold(&store.idle).push(client);
         Ok(store)

@@ -14,6 +14,10 @@ pub const DATABASE_FILE: &str = "agrivib.sqlite3";
 /// How long a statement waits for a lock held by another connection, s.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(10);
 
+/// The schema version this binary makes and reads, kept in the file's `user_version` (0 in a
+/// store made before versions were kept: the same tables, version 1).
+pub const SQLITE_SCHEMA_VERSION: i64 = 1;
+
 pub(super) const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS jobs (
     seq         INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -140,6 +144,22 @@ fn enable_incremental_vacuum(connection: &Connection) -> rusqlite::Result<()> {
     Ok(())
 }
 
+/// Refuses a store whose schema is newer than this binary's (a newer agrivib wrote it), before
+/// anything is written to it.
+fn check_schema_version(connection: &Connection, path: &Path) -> Result<(), StoreError> {
+    let version: i64 = connection.query_row("PRAGMA user_version", [], |r| r.get(0))?;
+    if version > SQLITE_SCHEMA_VERSION {
+        return Err(StoreError::Schema(format!(
+            "{}: the store's schema is version {version}, newer than this agrivib's \
+             {SQLITE_SCHEMA_VERSION} (agrivib {}): a newer agrivib made it; run that version \
+             (or newer) on this data directory",
+            path.display(),
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
+    Ok(())
+}
+
 fn open_connection(path: &Path) -> rusqlite::Result<Connection> {
     let connection = Connection::open(path)?;
     connection.busy_timeout(BUSY_TIMEOUT)?;
@@ -176,9 +196,13 @@ impl SqliteStore {
         }
         let writer = open_connection(&path).map_err(|e| open_error(Box::new(e)))?;
         integrity::check_database(&writer, &path).map_err(damaged)?;
+        check_schema_version(&writer, &path)?;
         enable_incremental_vacuum(&writer).map_err(|e| open_error(Box::new(e)))?;
         writer
             .execute_batch(SCHEMA)
+            .map_err(|e| open_error(Box::new(e)))?;
+        writer
+            .pragma_update(None, "user_version", SQLITE_SCHEMA_VERSION)
             .map_err(|e| open_error(Box::new(e)))?;
         let reader = open_connection(&path).map_err(|e| open_error(Box::new(e)))?;
         Ok(SqliteStore {

@@ -101,6 +101,44 @@ fn recovery_requeues_interrupted_jobs_and_fails_repeat_offenders() {
 }
 
 #[test]
+fn a_store_gets_this_schema_version_and_a_newer_one_is_refused_untouched() {
+    let (store, dir) = temp_store("schema");
+    store.insert_jobs(&[new_job("kept")], None, None).unwrap();
+    let version: i64 = lock(&store.writer)
+        .query_row("PRAGMA user_version", [], |r| r.get(0))
+        .unwrap();
+    assert_eq!(version, super::sqlite::SQLITE_SCHEMA_VERSION);
+    drop(store);
+    Connection::open(dir.join(DATABASE_FILE))
+        .unwrap()
+        .pragma_update(None, "user_version", 7)
+        .unwrap();
+    let error = Store::open(&dir).err().expect("a newer schema is refused");
+    let message = error.to_string();
+    assert!(
+        matches!(error, StoreError::Schema(_))
+            && message.contains("version 7")
+            && message.contains(DATABASE_FILE),
+        "{message}"
+    );
+    let connection = Connection::open(dir.join(DATABASE_FILE)).unwrap();
+    let version: i64 = connection
+        .query_row("PRAGMA user_version", [], |r| r.get(0))
+        .unwrap();
+    let jobs: i64 = connection
+        .query_row("SELECT COUNT(*) FROM jobs WHERE id = 'kept'", [], |r| {
+            r.get(0)
+        })
+        .unwrap();
+    assert_eq!(
+        (version, jobs),
+        (7, 1),
+        "the refused store is left as it was"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
 fn a_store_made_without_incremental_vacuum_gets_it_and_keeps_its_jobs() {
     let dir = std::env::temp_dir().join(format!("agrivib-store-old-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
