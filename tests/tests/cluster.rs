@@ -30,8 +30,11 @@ fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
 }
 
 /// A job that runs a few seconds here, long enough to act on a worker while it runs it.
+/// A job that runs for a second or more even on a quiet machine (200 s at 2560 Hz), so that a
+/// kill, a stop or a cancel lands while it runs: a 40 s job can finish within one
+/// progress-write interval (250 ms) of being seen running.
 fn long_job() -> Value {
-    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 40, "settle_s": 1}})
+    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 200, "settle_s": 1}})
 }
 
 /// `agrivib run` of a scenario document.
