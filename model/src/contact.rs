@@ -41,7 +41,7 @@ use crate::exact::{
 };
 use crate::parameters::Parameters;
 use crate::simulation::{
-    all_finite, fill_sources, Model, OutputRows, SourcesAt, StepError, MAX_STEP,
+    all_finite, fill_sources, substep_inputs, Model, OutputRows, SourcesAt, StepError, MAX_STEP,
 };
 use crate::state_space::{
     Input, InputMatrix, State, StateMatrix, StateSpace, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
@@ -622,22 +622,12 @@ impl ContactSimulator {
             fill_sources(&self.model, self.tones_on, tb, &mut self.sources[b]);
             let (at, next) = (&self.sources[a], &self.sources[b]);
             // The inputs as the linear stepper holds them.
-            let tau = ta - start;
-            let mut u0 = [0.0; INPUT_COUNT];
-            let mut du = [0.0; INPUT_COUNT];
-            for i in 0..INPUT_COUNT {
-                u0[i] = external[i] + slope[i] * tau;
-                du[i] = slope[i];
-            }
-            if self.model.road.is_some() {
-                for i in 0..WHEEL_COUNT {
-                    let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
-                    u0[d] += at.road[i];
-                    u0[v] += at.road_velocity[i];
-                    du[d] += (next.road[i] - at.road[i]) * per_dt;
-                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
-                }
-            }
+            let (u0, du) = substep_inputs(
+                external,
+                slope,
+                ta - start,
+                self.model.road.is_some().then_some((at, next, per_dt)),
+            );
             let harmonics = at.harmonics;
             self.advance_substep(ta, dt, &harmonics, &u0, &du);
             self.current = b;

@@ -275,23 +275,12 @@ impl Simulator {
             let (a, b) = (self.current, 1 - self.current);
             fill_sources(&self.model, self.tones_on, tb, &mut self.sources[b]);
             let (at, next) = (&self.sources[a], &self.sources[b]);
-            // u0 = external + slope τ + road(ta), du = slope + (road(tb) - road(ta)) / dt
-            let tau = ta - start;
-            let mut u0 = [0.0; INPUT_COUNT];
-            let mut du = [0.0; INPUT_COUNT];
-            for i in 0..INPUT_COUNT {
-                u0[i] = external[i] + slope[i] * tau;
-                du[i] = slope[i];
-            }
-            if self.model.road.is_some() {
-                for i in 0..WHEEL_COUNT {
-                    let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
-                    u0[d] += at.road[i];
-                    u0[v] += at.road_velocity[i];
-                    du[d] += (next.road[i] - at.road[i]) * per_dt;
-                    du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
-                }
-            }
+            let (u0, du) = substep_inputs(
+                external,
+                slope,
+                ta - start,
+                self.model.road.is_some().then_some((at, next, per_dt)),
+            );
             let model = &self.model;
             let d = self
                 .cache
@@ -336,6 +325,34 @@ impl Simulator {
     pub fn cached_step_lengths(&self) -> usize {
         self.cache.len()
     }
+}
+
+/// A sub-step's inputs as the exact step holds them, `τ` s after the step's start:
+/// `u0 = external + slope τ + road(ta)` and `du = slope + (road(tb) − road(ta)) / dt`, the road
+/// (when there is one) given by its values at the sub-step's ends and `1 / dt`.
+#[inline]
+pub(crate) fn substep_inputs(
+    external: &Input,
+    slope: &Input,
+    tau: f64,
+    road: Option<(&SourcesAt, &SourcesAt, f64)>,
+) -> ([f64; INPUT_COUNT], [f64; INPUT_COUNT]) {
+    let mut u0 = [0.0; INPUT_COUNT];
+    let mut du = [0.0; INPUT_COUNT];
+    for i in 0..INPUT_COUNT {
+        u0[i] = external[i] + slope[i] * tau;
+        du[i] = slope[i];
+    }
+    if let Some((at, next, per_dt)) = road {
+        for i in 0..WHEEL_COUNT {
+            let (d, v) = (ROAD_DISPLACEMENT + i, ROAD_VELOCITY + i);
+            u0[d] += at.road[i];
+            u0[v] += at.road_velocity[i];
+            du[d] += (next.road[i] - at.road[i]) * per_dt;
+            du[v] += (next.road_velocity[i] - at.road_velocity[i]) * per_dt;
+        }
+    }
+    (u0, du)
 }
 
 /// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs` (the
