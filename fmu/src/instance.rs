@@ -10,6 +10,7 @@ use crate::logging::{Category, Logger, Status};
 use crate::variables::{calculated, Access, Calculated, Causality, Source, VariableTable};
 use agrivib_model::response::natural_frequencies;
 use agrivib_model::simulation::road_substep_travel;
+use agrivib_model::simulation::OutputRows;
 use agrivib_model::state_space::{Input, State, INPUT_COUNT, OUTPUT_COUNT};
 use agrivib_model::{Model, Parameters, Stepper, PARAMETER_TABLE};
 use std::path::PathBuf;
@@ -93,6 +94,22 @@ pub struct Run {
     pub calculated: Vec<f64>,
 }
 
+impl Run {
+    /// A run of `model` from `state` at `time` (s since the start), with the contact that
+    /// the state and the inputs give (unilateral tyres; an FMU state's bytes hold no contact
+    /// configuration, and at the start a road input below a tyre's static deflection lifts
+    /// it at once).
+    pub fn resumed(model: Arc<Model>, state: State, time: f64, inputs: &Input) -> Run {
+        let calculated = calculated_values(&model);
+        let mut simulator = Stepper::new(model);
+        simulator.resume(state, time, inputs);
+        Run {
+            simulator,
+            calculated,
+        }
+    }
+}
+
 /// Everything an FMU state restores.
 #[derive(Debug, Clone)]
 pub struct InstanceData {
@@ -170,10 +187,20 @@ pub struct Instance {
     /// a model built before initialisation ended (for getters in initialization mode), and
     /// the parameters it was built from
     pending_model: Option<(Parameters, Arc<Model>)>,
-    /// outputs at the current time and inputs, when still valid
+    /// The outputs at the current time and inputs, computed when read (an importer that
+    /// reads 4 of the 45 pays for 4): `outputs[i]` is current while bit i of `outputs_known`
+    /// is set. Every change of time, inputs, parameters or state clears the bits.
     outputs: Vec<f64>,
-    outputs_valid: bool,
+    outputs_known: u64,
+    /// the inputs the outputs are computed from (the external inputs with the built-in
+    /// sources at this time), once per change
+    output_inputs: Option<Input>,
+    /// every output's row of the running model (built once per model)
+    output_rows: Option<(Arc<Model>, OutputRows)>,
 }
+
+// One bit per output in `outputs_known`.
+const _: () = assert!(OUTPUT_COUNT <= 64);
 
 impl Instance {
     pub fn new(logger: Logger, table: VariableTable, resource_directory: Option<PathBuf>) -> Self {
@@ -186,7 +213,9 @@ impl Instance {
             data: InstanceData::new(),
             pending_model: None,
             outputs: vec![0.0; OUTPUT_COUNT],
-            outputs_valid: false,
+            outputs_known: 0,
+            output_inputs: None,
+            output_rows: None,
         }
     }
 
@@ -201,7 +230,7 @@ impl Instance {
     /// Replaces everything an FMU state holds (fmi2SetFMUstate, fmi2DeSerializeFMUstate).
     pub fn restore(&mut self, data: InstanceData) {
         self.data = data;
-        self.outputs_valid = false;
+        self.forget_outputs();
     }
 
     /// The model of the current parameters: the running one, or one built on demand.
@@ -260,19 +289,12 @@ impl Instance {
     /// Builds the model (which validates the parameters) and starts the simulation at rest.
     pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
         let model = self.model()?;
-        let calculated = calculated_values(&model);
         self.pending_model = None;
-        let mut simulator = Stepper::new(model);
-        // At rest in static equilibrium; unilateral tyres start with the contact that the
-        // inputs set during initialisation give (a road input below a tyre's static
-        // deflection lifts it at once).
-        simulator.resume(State::zeros(), 0.0, &self.data.inputs);
-        self.data.run = Some(Run {
-            simulator,
-            calculated,
-        });
+        // At rest in static equilibrium, with the contact the inputs set during
+        // initialisation give.
+        self.data.run = Some(Run::resumed(model, State::zeros(), 0.0, &self.data.inputs));
         self.data.mode = Mode::StepComplete;
-        self.outputs_valid = false;
+        self.forget_outputs();
         self.event(&format!(
             "initialised: start time {} s{}",
             self.data.start_time,
@@ -293,7 +315,7 @@ impl Instance {
     pub fn reset(&mut self) {
         self.data = InstanceData::new();
         self.pending_model = None;
-        self.outputs_valid = false;
+        self.forget_outputs();
         self.event("reset to the instantiated state");
     }
 
@@ -373,11 +395,11 @@ impl Instance {
         mut write: impl FnMut(usize, f64),
     ) -> Result<(), CallError> {
         if self.check_references(n, &vr, access, false)? {
-            self.current_outputs()?;
             // An output asked for that is not finite (an input so large that the response
             // overflows) is an error that names it, before any value is written.
             for k in 0..n {
                 if let Source::Output(i) = self.lookup(vr(k), access)?.source {
+                    self.current_output(i)?;
                     self.check_output_finite(i)?;
                 }
             }
@@ -404,22 +426,36 @@ impl Instance {
         Ok(())
     }
 
-    /// The outputs at the current time with the current inputs (direct feedthrough: a set
-    /// input shows at once), computed once per change.
-    fn current_outputs(&mut self) -> Result<(), CallError> {
-        if !self.outputs_valid {
-            match &self.data.run {
-                Some(run) => run
-                    .simulator
-                    .outputs_into(&self.data.inputs, &mut self.outputs),
-                None => {
-                    // before initialisation ends: at rest at the start time
-                    let simulator = Stepper::new(self.model()?);
-                    simulator.outputs_into(&self.data.inputs, &mut self.outputs);
-                }
-            }
-            self.outputs_valid = true;
+    /// The time, the inputs, the parameters or the state changed: no output is current.
+    fn forget_outputs(&mut self) {
+        self.outputs_known = 0;
+        self.output_inputs = None;
+    }
+
+    /// Makes output `i` current at the current time with the current inputs (direct
+    /// feedthrough: a set input shows at once), computing it once per change.
+    fn current_output(&mut self, i: usize) -> Result<(), CallError> {
+        if self.outputs_known & (1 << i) != 0 {
+            return Ok(());
         }
+        let Some(run) = &self.data.run else {
+            // before initialisation ends: all of them at rest at the start time (rarely read)
+            let simulator = Stepper::new(self.model()?);
+            simulator.outputs_into(&self.data.inputs, &mut self.outputs);
+            self.outputs_known = u64::MAX;
+            return Ok(());
+        };
+        let model = run.simulator.model();
+        if !matches!(&self.output_rows, Some((m, _)) if Arc::ptr_eq(m, model)) {
+            let all: Vec<usize> = (0..OUTPUT_COUNT).collect();
+            self.output_rows = Some((model.clone(), OutputRows::new(&model.space, &all)));
+        }
+        let u = *self
+            .output_inputs
+            .get_or_insert_with(|| run.simulator.output_inputs(&self.data.inputs));
+        let (_, rows) = self.output_rows.as_ref().expect("built above");
+        self.outputs[i] = run.simulator.selected_output(rows, i, &u);
+        self.outputs_known |= 1 << i;
         Ok(())
     }
 
@@ -442,9 +478,26 @@ impl Instance {
         ))
     }
 
-    /// Fails naming the first output that is not finite.
-    fn check_outputs_finite(&self) -> Result<(), CallError> {
-        (0..self.outputs.len()).try_for_each(|r| self.check_output_finite(r))
+    /// Fails naming the first output that is not finite, when the state is not (a step
+    /// whose state overflowed); with a finite state the outputs are computed when read, and
+    /// one that overflows is named then.
+    fn check_state_finite(&mut self) -> Result<(), CallError> {
+        let finite = self
+            .data
+            .run
+            .as_ref()
+            .is_none_or(|run| run.simulator.state().iter().all(|x| x.is_finite()));
+        if finite {
+            return Ok(());
+        }
+        for r in 0..OUTPUT_COUNT {
+            self.current_output(r)?;
+            self.check_output_finite(r)?;
+        }
+        Err(format!(
+            "the state is not finite at t = {} s: the inputs overflow the model's range",
+            self.data.time()
+        ))
     }
 
     /// Sets the variables `vrs` to `values`: all or nothing. Parameters (before the end of
@@ -491,7 +544,7 @@ impl Instance {
         if let Some(p) = parameters {
             self.data.parameters = p;
         }
-        self.outputs_valid = false;
+        self.forget_outputs();
         Ok(())
     }
 
@@ -623,10 +676,8 @@ impl Instance {
         let inputs_before = self.data.inputs;
         // The inputs follow their ramps to the new communication point.
         self.data.inputs = inputs_after;
-        self.outputs_valid = false;
-        let checked = self
-            .current_outputs()
-            .and_then(|()| self.check_outputs_finite());
+        self.forget_outputs();
+        let checked = self.check_state_finite();
         if let Err(e) = checked {
             // Leave the instance where the step started, for diagnosis.
             self.data.inputs = inputs_before;
@@ -634,7 +685,7 @@ impl Instance {
                 run.simulator.restore(state_before, time_before);
                 run.simulator.set_contact(contact_before);
             }
-            self.outputs_valid = false;
+            self.forget_outputs();
             return Err(format!("step from {point} s over {h} s refused: {e}"));
         }
         Ok(())

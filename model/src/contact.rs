@@ -832,22 +832,36 @@ impl ContactSimulator {
         rows.evaluate_into(&self.state, &u, y);
         if self.mask != ALL_ON {
             for (y, &c) in y.iter_mut().zip(rows.channels()) {
-                let wheel = match c {
-                    _ if (TYRE_LOAD_OUTPUT..TYRE_LOAD_OUTPUT + WHEEL_COUNT).contains(&c) => {
-                        Some((c - TYRE_LOAD_OUTPUT, false))
-                    }
-                    _ if c >= TYRE_TOTAL_OUTPUT => Some((c - TYRE_TOTAL_OUTPUT, true)),
-                    _ => None,
-                };
-                if let Some((i, total)) = wheel.filter(|(i, _)| self.mask & (1 << i) == 0) {
-                    *y = if total {
-                        0.0
-                    } else {
-                        -self.tyres.static_load[i]
-                    };
+                if let Some(off) = self.off_road_output(c) {
+                    *y = off;
                 }
             }
         }
+    }
+
+    /// The inputs the outputs are computed from now (the built-in sources added, and the
+    /// loads of the tyres off the road taken out), for [`OutputRows::evaluate_row`].
+    pub fn output_inputs(&self, external: &Input) -> Input {
+        self.effective_inputs(external)
+    }
+
+    /// Output `channel`'s value when it is the tyre load of a wheel off the road
+    /// (`F_tyre_i = -F_static_i`, `F_tyre_total_i = 0`), None otherwise.
+    pub fn off_road_output(&self, channel: usize) -> Option<f64> {
+        let (i, total) = match channel {
+            c if (TYRE_LOAD_OUTPUT..TYRE_LOAD_OUTPUT + WHEEL_COUNT).contains(&c) => {
+                (c - TYRE_LOAD_OUTPUT, false)
+            }
+            c if c >= TYRE_TOTAL_OUTPUT => (c - TYRE_TOTAL_OUTPUT, true),
+            _ => return None,
+        };
+        (self.mask & (1 << i) == 0).then(|| {
+            if total {
+                0.0
+            } else {
+                -self.tyres.static_load[i]
+            }
+        })
     }
 }
 

@@ -321,6 +321,12 @@ impl Simulator {
         rows.evaluate_into(&self.state, &u, y);
     }
 
+    /// The inputs the outputs are computed from now: `external` plus the built-in sources at
+    /// this time (for [`OutputRows::evaluate_row`], one output at a time).
+    pub fn output_inputs(&self, external: &Input) -> Input {
+        self.inputs_now(external)
+    }
+
     /// Discretisations held in the cache (for tests of the cache).
     pub fn cached_step_lengths(&self) -> usize {
         self.cache.len()
@@ -452,6 +458,20 @@ impl OutputRows {
         for &(k, part) in &self.static_parts {
             y[k] += part;
         }
+    }
+
+    /// Row `k` alone: `y[k]` of [`OutputRows::evaluate_into`], bit for bit (the same sums in
+    /// the same order), at the cost of one row.
+    #[inline]
+    pub fn evaluate_row(&self, k: usize, x: &State, u: &Input) -> f64 {
+        let (c, d) = (&self.state_rows[k], &self.input_rows[k]);
+        let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
+        let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
+        let mut y = from_state + from_inputs;
+        if let Some(&(_, part)) = self.static_parts.iter().find(|&&(j, _)| j == k) {
+            y += part;
+        }
+        y
     }
 }
 
@@ -776,6 +796,10 @@ mod tests {
             assert_eq!(full, reference, "step {k}");
             sim.selected_outputs_into(&u, &rows, &mut y);
             assert_eq!(y, full);
+            let at = sim.output_inputs(&u);
+            for (c, &expected) in full.iter().enumerate() {
+                assert_eq!(rows.evaluate_row(c, sim.state(), &at), expected, "row {c}");
+            }
             sim.selected_outputs_into(&u, &some, &mut z);
             assert_eq!(
                 z.to_vec(),

@@ -109,4 +109,25 @@ impl Stepper {
             Stepper::Unilateral(s) => s.selected_outputs_into(external, rows, y),
         }
     }
+
+    /// The inputs the outputs are computed from now, for [`Stepper::selected_output`] (see
+    /// [`Simulator::output_inputs`]).
+    pub fn output_inputs(&self, external: &Input) -> Input {
+        match self {
+            Stepper::Linear(s) => s.output_inputs(external),
+            Stepper::Unilateral(s) => s.output_inputs(external),
+        }
+    }
+
+    /// Row `k` of `rows` now, from `u` = [`Stepper::output_inputs`]: the value that
+    /// [`Stepper::selected_outputs_into`] gives it, bit for bit, at the cost of one row (an
+    /// FMU computes only the outputs that are read).
+    pub fn selected_output(&self, rows: &OutputRows, k: usize, u: &Input) -> f64 {
+        match self {
+            Stepper::Linear(s) => rows.evaluate_row(k, s.state(), u),
+            Stepper::Unilateral(s) => s
+                .off_road_output(rows.channels()[k])
+                .unwrap_or_else(|| rows.evaluate_row(k, s.state(), u)),
+        }
+    }
 }

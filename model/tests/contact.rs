@@ -3,13 +3,13 @@
 //! over bounces, the linear model where no wheel leaves the road, and any step length.
 
 use agrivib_model::contact::{ContactSimulator, ALL_ON, SWITCH_TIME_TOLERANCE};
-use agrivib_model::simulation::{run, run_observed, Model};
+use agrivib_model::simulation::{run, run_observed, Model, OutputRows};
 use agrivib_model::state_space::{
     output_index, Input, State, MOTOR_FORCE, OUTPUT_COUNT, ROAD_DISPLACEMENT, TYRE_LOAD_OUTPUT,
     TYRE_TOTAL_OUTPUT,
 };
 use agrivib_model::vehicle::{rigid_vertical_translation, Row, DOF_COUNT, WHEEL_COUNT};
-use agrivib_model::{Parameters, Simulator};
+use agrivib_model::{Parameters, Simulator, Stepper};
 use nalgebra::{SMatrix, SVector};
 use std::sync::Arc;
 
@@ -389,6 +389,17 @@ fn outputs_follow_newton_with_the_tyres_off_the_road_carrying_nothing() {
             assert!(total > 0.0);
             assert_eq!(y[TYRE_LOAD_OUTPUT + i - 1] + v.static_loads[i - 1], total);
         }
+    }
+    // One output at a time (as the FMU reads them) is the same, bit for bit.
+    let rows = OutputRows::new(&model.space, &(0..OUTPUT_COUNT).collect::<Vec<_>>());
+    let stepper = Stepper::Unilateral(sim.clone());
+    let at = stepper.output_inputs(&Input::zeros());
+    for (c, &expected) in y.iter().enumerate() {
+        assert_eq!(
+            stepper.selected_output(&rows, c, &at),
+            expected,
+            "output {c}"
+        );
     }
     let first = output_index("z_a_ddot").unwrap();
     let acc = SVector::<f64, DOF_COUNT>::from_fn(|j, _| y[first + j]);

@@ -1,12 +1,15 @@
-//! Steps per second through the FMU's C ABI against the model's own stepper, in one run.
+//! The cost of a step through the FMU's C ABI against the model's own stepper, in one run.
 //!
 //! Through the ABI, one step is what an importer does at 2560 Hz: fmi2SetReal of the 19
-//! inputs, fmi2DoStep(h = 1/2560 s), fmi2GetReal of every output. In process, the same with
-//! `Simulator::step` and `Simulator::outputs_into`. Built-in engine and motor sources are on
-//! in both. Prints both rates and their ratio; no assertion on timing.
+//! inputs, fmi2DoStep(h = 1/2560 s), fmi2GetReal of 4 outputs (the measurement points a
+//! preset records) or of all 45. In process, the same with `Stepper::step` and
+//! the same outputs (`selected_outputs_into` / `outputs_into`). The built-in grade-D road and
+//! the engine and motor tones are on in both. Prints µs a step and the ratio; no assertion on
+//! timing.
 
-use agrivib_model::state_space::{Input, INPUT_COUNT, OUTPUT_COUNT};
-use agrivib_model::{Model, Parameters, Simulator};
+use agrivib_model::simulation::OutputRows;
+use agrivib_model::state_space::{output_index, Input, INPUT_COUNT, OUTPUT_COUNT};
+use agrivib_model::{Model, Parameters, Stepper};
 use agrivib_tests::fmi;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -15,27 +18,46 @@ const H: f64 = 1.0 / 2560.0;
 /// Each measurement runs at least this long.
 const MEASURE: Duration = Duration::from_secs(1);
 const WARM_UP_STEPS: usize = 2560;
+/// The grade-D road at the default speed, with the engine and the motors on.
+const SOURCES: [(&str, f64); 3] = [
+    ("road_grade", 4.0),
+    ("engine_excitation", 1.0),
+    ("motor_excitation", 1.0),
+];
+/// The 4 outputs of the short reads: the measurement points a preset records.
+const FEW: [&str; 4] = ["a_cab", "a_susp_fl", "a_rear_frame", "a_motor_fl"];
 
 fn input_at(k: usize) -> [f64; INPUT_COUNT] {
     let t = k as f64 * H;
     std::array::from_fn(|i| 1e-3 * (t * (i + 1) as f64).sin())
 }
 
-fn through_the_abi() -> (f64, usize) {
+/// Runs `step(k)` for k = 0, 1, … for at least [`MEASURE`] after a warm-up; µs a step.
+fn time_steps(mut step: impl FnMut(usize)) -> f64 {
+    for k in 0..WARM_UP_STEPS {
+        step(k);
+    }
+    let mut k = WARM_UP_STEPS;
+    let start = Instant::now();
+    while start.elapsed() < MEASURE {
+        for _ in 0..1000 {
+            step(k);
+            k += 1;
+        }
+    }
+    start.elapsed().as_secs_f64() * 1e6 / (k - WARM_UP_STEPS) as f64
+}
+
+/// µs a step through the C ABI, reading `outputs`.
+fn through_the_abi(outputs: &[u32]) -> f64 {
     let lib = fmi::library();
     let md = fmi::model_description();
     let inst = fmi::Instance::new(lib, md, "bench");
-    inst.initialize(
-        0.0,
-        None,
-        &[("engine_excitation", 1.0), ("motor_excitation", 1.0)],
-    );
+    inst.initialize(0.0, None, &SOURCES);
     let inputs = md.vrs_of("input");
-    let outputs = md.vrs_of("output");
     assert_eq!(inputs.len(), INPUT_COUNT);
     let mut y = vec![0.0; outputs.len()];
-    let mut k = 0;
-    let mut step = |k: usize| {
+    time_steps(|k| {
         let u = input_at(k);
         let t = k as f64 * H;
         // SAFETY: arrays of the stated lengths, a live instance.
@@ -51,53 +73,32 @@ fn through_the_abi() -> (f64, usize) {
             );
         }
         std::hint::black_box(&y);
-    };
-    for _ in 0..WARM_UP_STEPS {
-        step(k);
-        k += 1;
-    }
-    let start = Instant::now();
-    let first = k;
-    while start.elapsed() < MEASURE {
-        for _ in 0..1000 {
-            step(k);
-            k += 1;
-        }
-    }
-    let steps = k - first;
-    (steps as f64 / start.elapsed().as_secs_f64(), steps)
+    })
 }
 
-fn in_process() -> (f64, usize) {
+/// µs a step in process, computing the outputs `channels`.
+fn in_process(channels: &[usize]) -> f64 {
     let p = Parameters {
-        engine_excitation: 1.0,
-        motor_excitation: 1.0,
+        road_grade: SOURCES[0].1,
+        engine_excitation: SOURCES[1].1,
+        motor_excitation: SOURCES[2].1,
         ..Default::default()
     };
-    let mut sim = Simulator::new(Arc::new(Model::new(&p).unwrap()));
+    let model = Arc::new(Model::new(&p).unwrap());
+    let rows = OutputRows::new(&model.space, channels);
+    let mut sim = Stepper::new(model);
     let zero = Input::zeros();
-    let mut y = vec![0.0; OUTPUT_COUNT];
-    let mut k = 0;
-    let mut step = |k: usize, sim: &mut Simulator| {
+    let mut y = vec![0.0; channels.len()];
+    time_steps(|k| {
         let u = Input::from_column_slice(&input_at(k));
         sim.step(H, &u, &zero).unwrap();
-        sim.outputs_into(&u, &mut y);
-        std::hint::black_box(&y);
-    };
-    for _ in 0..WARM_UP_STEPS {
-        step(k, &mut sim);
-        k += 1;
-    }
-    let start = Instant::now();
-    let first = k;
-    while start.elapsed() < MEASURE {
-        for _ in 0..1000 {
-            step(k, &mut sim);
-            k += 1;
+        if channels.len() == OUTPUT_COUNT {
+            sim.outputs_into(&u, &mut y);
+        } else {
+            sim.selected_outputs_into(&u, &rows, &mut y);
         }
-    }
-    let steps = k - first;
-    (steps as f64 / start.elapsed().as_secs_f64(), steps)
+        std::hint::black_box(&y);
+    })
 }
 
 /// Measurements of each kind, alternated; the best of each is reported (the machine is
@@ -106,27 +107,37 @@ const ROUNDS: usize = 3;
 
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
-    let (mut abi, mut abi_steps, mut model, mut model_steps) = (0.0_f64, 0, 0.0_f64, 0);
+    let md = fmi::model_description();
+    let few: Vec<u32> = FEW.iter().map(|n| md.vr(n)).collect();
+    let all = md.vrs_of("output");
+    let few_channels: Vec<usize> = FEW.iter().map(|n| output_index(n).unwrap()).collect();
+    let all_channels: Vec<usize> = (0..OUTPUT_COUNT).collect();
+    assert_eq!(all.len(), OUTPUT_COUNT);
+    let mut best = [f64::INFINITY; 4];
     for _ in 0..ROUNDS {
-        let (rate, steps) = through_the_abi();
-        if rate > abi {
-            (abi, abi_steps) = (rate, steps);
-        }
-        let (rate, steps) = in_process();
-        if rate > model {
-            (model, model_steps) = (rate, steps);
+        let times = [
+            through_the_abi(&few),
+            in_process(&few_channels),
+            through_the_abi(&all),
+            in_process(&all_channels),
+        ];
+        for (b, t) in best.iter_mut().zip(times) {
+            *b = b.min(t);
         }
     }
-    println!("fmu_abi: h = 1/2560 s, 19 inputs set, {OUTPUT_COUNT} outputs read per step, best of {ROUNDS}");
+    let [abi_few, model_few, abi_all, model_all] = best;
     println!(
-        "  through the C ABI (fmi2SetReal + fmi2DoStep + fmi2GetReal): {abi:>10.0} steps/s ({abi_steps} steps)"
+        "fmu_abi: h = 1/2560 s, grade-D road + engine + motors, 19 inputs set a step, best of {ROUNDS}"
     );
-    println!(
-        "  in process (Simulator::step + outputs_into):                {model:>10.0} steps/s ({model_steps} steps)"
-    );
-    println!(
-        "  ratio ABI / in process: {:.3} (real time at 2560 Hz: x{:.0} through the ABI)",
-        abi / model,
-        abi / 2560.0
-    );
+    for (read, abi, model, target) in [
+        (FEW.len(), abi_few, model_few, 0.5),
+        (OUTPUT_COUNT, abi_all, model_all, 0.8),
+    ] {
+        println!(
+            "  {read:>2} outputs read: C ABI {abi:.3} µs a step (target ≤ {target} µs), in process \
+             {model:.3} µs, ratio {:.2} (real time at 2560 Hz: x{:.0})",
+            abi / model,
+            1e6 / abi / 2560.0
+        );
+    }
 }

@@ -19,12 +19,11 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 pub(crate) use crate::capi::*;
-use crate::instance::{allowed, calculated_values, Instance, InstanceData, Mode, Run};
+use crate::instance::{allowed, Instance, InstanceData, Mode, Run};
 use crate::logging::{Category, Logger, LoggerCallback, Status};
 use crate::serialization;
 use crate::uri::{parse_resource_location, Location};
 use crate::variables::{Access, VariableTable};
-use agrivib_model::Stepper;
 use std::ffi::{c_char, c_int, c_void};
 use std::fmt::Display;
 use std::panic::{catch_unwind, AssertUnwindSafe};

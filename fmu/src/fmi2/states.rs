@@ -147,14 +147,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             let mut data = decoded.data;
             if let Some(r) = decoded.run {
                 let model = inst.model_for(&data.parameters)?;
-                let mut simulator = Stepper::new(model.clone());
-                // The bytes hold no contact configuration: with unilateral tyres it is the
-                // one the state and the restored inputs give.
-                simulator.resume(r.state, r.time, &data.inputs);
-                data.run = Some(Run {
-                    simulator,
-                    calculated: calculated_values(&model),
-                });
+                data.run = Some(Run::resumed(model, r.state, r.time, &data.inputs));
             }
             store_state(state, data)?;
             Ok(Status::Ok)

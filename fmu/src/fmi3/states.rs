@@ -3,9 +3,8 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::*;
-use crate::instance::{calculated_values, Run};
+use crate::instance::Run;
 use crate::serialization;
-use agrivib_model::Stepper;
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Status {
@@ -144,14 +143,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
             let mut data = decoded.data;
             if let Some(r) = decoded.run {
                 let model = inst.model_for(&data.parameters)?;
-                let mut simulator = Stepper::new(model.clone());
-                // The bytes hold no contact configuration: with unilateral tyres it is the
-                // one the state and the restored inputs give.
-                simulator.resume(r.state, r.time, &data.inputs);
-                data.run = Some(Run {
-                    simulator,
-                    calculated: calculated_values(&model),
-                });
+                data.run = Some(Run::resumed(model, r.state, r.time, &data.inputs));
             }
             store_state(state, data)?;
             Ok(Status::Ok)
