@@ -45,35 +45,7 @@ pub struct CallbackFunctions {
 pub type Component = *mut c_void;
 pub type FmuState = *mut c_void;
 
-macro_rules! functions {
-    ($( $field:ident : $symbol:literal => fn($($arg:ty),*) $(-> $ret:ty)?; )*) => {
-        /// The 34 functions of the library, resolved by name.
-        #[allow(non_snake_case)]
-        #[derive(Clone, Copy)]
-        pub struct Functions {
-            $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )*
-        }
-
-        /// Every symbol the harness resolves.
-        pub const SYMBOLS: &[&str] = &[$( $symbol, )*];
-
-        impl Functions {
-            fn resolve(lib: &libloading::Library) -> Result<Functions, String> {
-                // SAFETY: the types are those of fmi2FunctionTypes.h.
-                unsafe {
-                    Ok(Functions {
-                        $( $field: *lib
-                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(
-                                concat!($symbol, "\0").as_bytes())
-                            .map_err(|e| format!("{}: {e}", $symbol))?, )*
-                    })
-                }
-            }
-        }
-    };
-}
-
-functions! {
+crate::c_functions! {
     get_types_platform: "fmi2GetTypesPlatform" => fn() -> *const c_char;
     get_version: "fmi2GetVersion" => fn() -> *const c_char;
     set_debug_logging: "fmi2SetDebugLogging" => fn(Component, c_int, usize, *const *const c_char) -> c_int;

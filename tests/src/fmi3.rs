@@ -102,31 +102,7 @@ pub const FMI3_FUNCTIONS: &[&str] = &[
     "fmi3ActivateModelPartition",
 ];
 
-macro_rules! functions {
-    ($( $field:ident : $symbol:literal => fn($($arg:ty),*) $(-> $ret:ty)?; )*) => {
-        /// The functions the suites call, resolved by name.
-        #[derive(Clone, Copy)]
-        pub struct Functions {
-            $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )*
-        }
-
-        impl Functions {
-            fn resolve(lib: &libloading::Library) -> Result<Functions, String> {
-                // SAFETY: the types are those of fmi3FunctionTypes.h.
-                unsafe {
-                    Ok(Functions {
-                        $( $field: *lib
-                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(
-                                concat!($symbol, "\0").as_bytes())
-                            .map_err(|e| format!("{}: {e}", $symbol))?, )*
-                    })
-                }
-            }
-        }
-    };
-}
-
-functions! {
+crate::c_functions! {
     get_version: "fmi3GetVersion" => fn() -> *const c_char;
     instantiate: "fmi3InstantiateCoSimulation" => fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const u32, usize, *mut c_void, Option<LogMessage>, Option<IntermediateUpdate>) -> Instance3;
     instantiate_me: "fmi3InstantiateModelExchange" => fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogMessage>) -> Instance3;
