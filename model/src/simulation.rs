@@ -9,17 +9,19 @@
 //! velocity vary linearly between their exact values (first-order hold, integrated exactly).
 
 use crate::exact::{sin_cos, DiscretisationCache, HarmonicInputs, HarmonicSources, Harmonics};
-use crate::lift_off::LiftOffTally;
 use crate::parameters::{ParameterError, Parameters};
 use crate::road::{RandomRoad, Road, RoadProfileKey};
 use crate::state_space::{
     Input, State, StateSpace, ENGINE_FORCE, INPUT_COUNT, MOTOR_FORCE, OUTPUT_COUNT,
     ROAD_DISPLACEMENT, ROAD_VELOCITY, STATE_COUNT, TYRE_TOTAL_OUTPUT,
 };
-use crate::stepper::Stepper;
 use crate::vehicle::WHEEL_COUNT;
 use std::f64::consts::PI;
 use std::sync::Arc;
+
+#[path = "simulation_run.rs"]
+mod sampled;
+pub use sampled::{run, run_observed, TimeSeries, PROGRESS_EVERY_SUBSTEPS};
 
 /// Longest road travel per sub-step, m: the road grid step, so the hold interpolates between
 /// points no further apart than the profile is resolved.
@@ -187,15 +189,8 @@ pub struct Simulator {
 impl Simulator {
     /// At rest in static equilibrium at time 0.
     pub fn new(model: Arc<Model>) -> Self {
-        let s = &model.sources.to_inputs;
-        let on = |j: usize| {
-            s.column(j)
-                .iter()
-                .chain(s.column(j + 1).iter())
-                .any(|v| *v != 0.0)
-        };
         Simulator {
-            tones_on: [on(0), on(2)],
+            tones_on: tones_on(&model),
             model,
             state: State::zeros(),
             time: 0.0,
@@ -355,6 +350,19 @@ pub(crate) fn substep_inputs(
     (u0, du)
 }
 
+/// Whether the engine tone and the motor tone reach any input (their columns of the sources'
+/// input matrix are not all 0).
+pub(crate) fn tones_on(model: &Model) -> [bool; 2] {
+    let s = &model.sources.to_inputs;
+    let on = |j: usize| {
+        s.column(j)
+            .iter()
+            .chain(s.column(j + 1).iter())
+            .any(|v| *v != 0.0)
+    };
+    [on(0), on(2)]
+}
+
 /// Writes the sources at time `t` into `at`: the same values as `Model::source_inputs` (the
 /// tones `exact::sin_cos(ω t)` of those on, the road `Road::wheel_inputs(t)`).
 #[inline]
@@ -455,116 +463,10 @@ impl OutputRows {
     }
 }
 
-/// Sampled output histories of a run from rest.
-#[derive(Debug, Clone)]
-pub struct TimeSeries {
-    /// sample rate, Hz
-    pub sample_rate_hz: f64,
-    /// output indices of [`crate::state_space::output_table`]
-    pub channels: Vec<usize>,
-    /// one history per channel; sample k is at time k / sample_rate_hz (k = 0 at rest)
-    pub values: Vec<Vec<f64>>,
-}
-
-/// Exact sub-steps between two calls of `run`'s `progress` at most (about 5 ms of stepping;
-/// with one sub-step a sample, a call every 8192 samples).
-pub const PROGRESS_EVERY_SUBSTEPS: usize = 8192;
-
-/// Runs the built-in sources alone from rest for `duration_s`, sampling `channels` at
-/// `sample_rate_hz` (one exact step per sample). `progress` is told the fraction done at
-/// least every 100th of the run and every [`PROGRESS_EVERY_SUBSTEPS`] sub-steps, and stops
-/// the run when it returns false.
-///
-/// Only the outputs in `channels` are computed ([`OutputRows`]), and the sources are
-/// evaluated once a sample (see [`Simulator`]): the cost is one step and `channels.len()`
-/// output rows a sample, linear in the duration and the rate; the memory is the histories,
-/// `8 × channels.len()` bytes a sample, allocated once.
-pub fn run(
-    model: Arc<Model>,
-    duration_s: f64,
-    sample_rate_hz: f64,
-    channels: &[usize],
-    progress: impl FnMut(f64) -> bool,
-) -> Result<Option<TimeSeries>, StepError> {
-    let run = run_observed(model, duration_s, sample_rate_hz, channels, None, progress)?;
-    Ok(run.map(|(series, _)| series))
-}
-
-/// [`run`], with the lift-off of the wheels tallied from sample `lift_off_from` on (the
-/// analysed record) when it is `Some`: the six total tyre loads are computed with the
-/// recorded outputs from the same inputs (six more output rows a sample), not stored.
-pub fn run_observed(
-    model: Arc<Model>,
-    duration_s: f64,
-    sample_rate_hz: f64,
-    channels: &[usize],
-    lift_off_from: Option<usize>,
-    mut progress: impl FnMut(f64) -> bool,
-) -> Result<Option<(TimeSeries, Option<LiftOffTally>)>, StepError> {
-    let samples = (duration_s * sample_rate_hz).round() as usize;
-    let h = 1.0 / sample_rate_hz;
-    let recorded = channels.len();
-    let mut rows_of = channels.to_vec();
-    if lift_off_from.is_some() {
-        rows_of.extend((0..WHEEL_COUNT).map(|i| TYRE_TOTAL_OUTPUT + i));
-    }
-    let rows = OutputRows::new(&model.space, &rows_of);
-    let mut tally = lift_off_from.map(|_| LiftOffTally::default());
-    let tally_from = lift_off_from.unwrap_or(usize::MAX);
-    let mut sim = Stepper::new(model);
-    let zero = Input::zeros();
-    let mut values: Vec<Vec<f64>> = channels
-        .iter()
-        .map(|_| Vec::with_capacity(samples + 1))
-        .collect();
-    let mut y = vec![0.0; rows_of.len()];
-    // At least every 100th of the run and every PROGRESS_EVERY_SUBSTEPS exact sub-steps
-    // (a few ms), so that a cancellation lands soon even when a sample takes many sub-steps.
-    let substeps = sim.model().substeps(h).max(1);
-    let report_every = (samples / 100)
-        .min(PROGRESS_EVERY_SUBSTEPS / substeps)
-        .max(1);
-    for k in 0..=samples {
-        if k > 0 {
-            // Time from the sample index, so that long runs do not drift.
-            let h_k = k as f64 * h - sim.time();
-            sim.step(if h_k > 0.0 { h_k } else { h }, &zero, &zero)?;
-        }
-        sim.selected_outputs_into(&zero, &rows, &mut y);
-        for (history, &v) in values.iter_mut().zip(&y[..recorded]) {
-            history.push(v);
-        }
-        if let Some(tally) = tally.as_mut().filter(|_| k >= tally_from) {
-            match &sim {
-                Stepper::Linear(_) => tally.push(&y[recorded..]),
-                // A wheel in flight has a total load of 0, not below: counted by its contact.
-                Stepper::Unilateral(s) => {
-                    let off: [bool; WHEEL_COUNT] =
-                        std::array::from_fn(|i| s.contact() & (1 << i) == 0);
-                    tally.push_flagged(&y[recorded..], &off);
-                }
-            }
-        }
-        if k % report_every == 0 && !progress(k as f64 / samples.max(1) as f64) {
-            return Ok(None);
-        }
-    }
-    if let Some(tally) = tally.as_mut() {
-        tally.finish();
-    }
-    Ok(Some((
-        TimeSeries {
-            sample_rate_hz,
-            channels: channels.to_vec(),
-            values,
-        },
-        tally,
-    )))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lift_off::LiftOffTally;
     use crate::response::FrequencyResponse;
     use crate::state_space::{output_index, ENGINE_FORCE};
     use crate::vehicle::DOF_COUNT;
@@ -808,6 +710,52 @@ mod tests {
             let y = sim.outputs(&zero);
             for (c, history) in channels.iter().zip(&series.values) {
                 assert_eq!(history[k], y[*c], "sample {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_run_sampler_gives_the_simulators_numbers_for_every_source_mix() {
+        // The run's linear sampler leaves out the inputs that are always 0 in a run: for
+        // every mix of sources (no road, blocks with several sub-steps a sample, one tone,
+        // a random road) its samples equal the Simulator's bit for bit, outputs and total
+        // tyre loads alike.
+        let mixes = [
+            Parameters::default(),
+            Parameters {
+                engine_excitation: 1.0,
+                ..Default::default()
+            },
+            Parameters {
+                motor_excitation: 1.0,
+                block_1_height: 0.05,
+                ..Default::default()
+            },
+            Parameters {
+                road_grade: 5.0,
+                motor_excitation: 1.0,
+                speed: 4.0,
+                ..Default::default()
+            },
+        ];
+        let channels: Vec<usize> = [0, 7, 19, 30, TYRE_TOTAL_OUTPUT, OUTPUT_COUNT - 1].to_vec();
+        for (m, p) in mixes.into_iter().enumerate() {
+            let model = model(p);
+            let fs = 200.0;
+            let series = run(model.clone(), 2.0, fs, &channels, |_| true)
+                .unwrap()
+                .unwrap();
+            let mut sim = Simulator::new(model);
+            let zero = Input::zeros();
+            for k in 0..series.values[0].len() {
+                if k > 0 {
+                    sim.step(k as f64 * (1.0 / fs) - sim.time(), &zero, &zero)
+                        .unwrap();
+                }
+                let y = sim.outputs(&zero);
+                for (c, history) in channels.iter().zip(&series.values) {
+                    assert_eq!(history[k], y[*c], "mix {m}, output {c}, sample {k}");
+                }
             }
         }
     }

@@ -25,7 +25,7 @@ mod plain_loop;
 use agrivib_model::analysis::{comfort_many, welch_psd_many, wk_padded_length, WelchSettings};
 use agrivib_model::exact::Discretisation;
 use agrivib_model::road::RoadProfileKey;
-use agrivib_model::simulation::run as simulate;
+use agrivib_model::simulation::{run as simulate, run_observed};
 use agrivib_model::state_space::{Input, STATE_COUNT};
 use agrivib_model::{output_index, Model};
 use agrivib_scenarios::{run, Scenario, ScenarioRequest, ScenarioResult};
@@ -97,6 +97,21 @@ fn bench_jobs() {
     let with_outputs = time_n(REPEATS, || {
         black_box(simulate(model.clone(), s60.duration_s, fs, &channels, |_| true).unwrap());
     });
+    // As the engine samples: the 4 channels and the six total tyre loads of the lift-off
+    // tally from the settle time on.
+    let observed = time_n(REPEATS, || {
+        black_box(
+            run_observed(
+                model.clone(),
+                s60.duration_s,
+                fs,
+                &channels,
+                Some(s60.settle_samples()),
+                |_| true,
+            )
+            .unwrap(),
+        );
+    });
     let samples = s60.steps();
     let d = Discretisation::new(&model.space.a, &model.space.b, &model.sources, 1.0 / fs);
     let plain = PlainLoop::new(&d);
@@ -159,6 +174,12 @@ fn bench_jobs() {
     println!(
         "  outputs    {:>9}  (stepping with the 4 channels' rows, less stepping alone)",
         ms(with_outputs - stepping)
+    );
+    row(
+        "sampling",
+        observed,
+        plain_s,
+        "(run_observed, 4 + 6 rows; plain loop)",
     );
     row(
         "Welch",

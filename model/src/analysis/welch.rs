@@ -234,7 +234,7 @@ pub fn welch_psd_many_until(
             .collect();
         // Powers of two: exact, so the scale changes no rounding of a record alone.
         let scales: Vec<f64> = pair.iter().map(|x| power_of_two_scale(x)).collect();
-        let mut sums = vec![vec![0.0; bins]; pair.len()];
+        let mut sums = [vec![0.0; bins], vec![0.0; bins]];
         for s in 0..segments.iter().copied().max().unwrap_or(0) {
             let part = |c: usize| -> Option<(&[f64], f64)> {
                 let x = pair.get(c)?;
@@ -245,20 +245,49 @@ pub fn welch_psd_many_until(
                 })
             };
             let (a, b) = (part(0), part(1));
-            for (j, z) in buffer.iter_mut().enumerate() {
-                let re = a.map_or(0.0, |(x, mean)| (x[j] - mean) * window[j] / scales[0]);
-                let im = b.map_or(0.0, |(x, mean)| (x[j] - mean) * window[j] / scales[1]);
-                *z = Complex64::new(re, im);
+            // 1 / scale is a power of two too: the product is the quotient, bit for bit.
+            let (inv_a, inv_b) = (1.0 / scales[0], scales.get(1).map_or(1.0, |s| 1.0 / s));
+            match (a, b) {
+                (Some((xa, ma)), Some((xb, mb))) => {
+                    for (((z, &va), &vb), &w) in buffer.iter_mut().zip(xa).zip(xb).zip(&window) {
+                        *z = Complex64::new((va - ma) * w * inv_a, (vb - mb) * w * inv_b);
+                    }
+                }
+                (Some((x, m)), None) => {
+                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(&window) {
+                        *z = Complex64::new((v - m) * w * inv_a, 0.0);
+                    }
+                }
+                (None, Some((x, m))) => {
+                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(&window) {
+                        *z = Complex64::new(0.0, (v - m) * w * inv_b);
+                    }
+                }
+                (None, None) => unreachable!("a segment of neither record"),
             }
             fft.process_with_scratch(&mut buffer, &mut scratch);
-            for k in 0..bins {
-                let z = buffer[k];
-                let mirror = buffer[(n - k) % n].conj();
-                if a.is_some() {
-                    sums[0][k] += (z + mirror).norm_sqr() * 0.25;
+            // Bin k and the mirror of bin n - k (bin 0 is its own mirror).
+            let (head, tail) = buffer.split_at(1);
+            let mirrors = std::iter::once(&head[0]).chain(tail.iter().rev());
+            let pairs = buffer[..bins].iter().zip(mirrors);
+            let [sum_a, sum_b] = &mut sums;
+            match (a.is_some(), b.is_some()) {
+                (true, true) => {
+                    for (((z, m), sa), sb) in pairs.zip(sum_a.iter_mut()).zip(sum_b.iter_mut()) {
+                        let mirror = m.conj();
+                        *sa += (z + mirror).norm_sqr() * 0.25;
+                        *sb += (z - mirror).norm_sqr() * 0.25;
+                    }
                 }
-                if b.is_some() {
-                    sums[1][k] += (z - mirror).norm_sqr() * 0.25;
+                (true, false) => {
+                    for ((z, m), sa) in pairs.zip(sum_a.iter_mut()) {
+                        *sa += (z + m.conj()).norm_sqr() * 0.25;
+                    }
+                }
+                _ => {
+                    for ((z, m), sb) in pairs.zip(sum_b.iter_mut()) {
+                        *sb += (z - m.conj()).norm_sqr() * 0.25;
+                    }
                 }
             }
             done += 1;
@@ -270,7 +299,7 @@ pub fn welch_psd_many_until(
                 }
             }
         }
-        for (c, sum) in sums.into_iter().enumerate() {
+        for (c, sum) in sums.into_iter().take(pair.len()).enumerate() {
             let scale = scales[c] * scales[c]
                 / (settings.sample_rate_hz * window_power * segments[c] as f64);
             let density = sum
