@@ -392,15 +392,20 @@ pub(crate) fn all_finite(values: &[f64]) -> bool {
     carries >> 63 == 0
 }
 
-/// Some rows of the output equation `y = C x + D u`, each held contiguously, so that a run
-/// computes only the outputs it records. Row k gives the same value as
-/// `StateSpace::outputs_into` at `channels[k]`: `Σ_j C_ij x_j` and `Σ_j D_ij u_j` are summed in
-/// the same order, then added (and the static load added to a total tyre load).
+/// Some rows of the output equation `y = C x + D u`, so that a run computes only the outputs
+/// it records. Row k gives the same value as `StateSpace::outputs_into` at `channels[k]`:
+/// `Σ_j C_ij x_j` and `Σ_j D_ij u_j` are summed in the same order (j ascending), then added
+/// (and the static load added to a total tyre load). The coefficients are held a column at a
+/// time, the rows side by side, so that the rows' sums advance together (vector lanes across
+/// the rows, each row's sum still in the order of j); a column that is 0 in every row is left
+/// out (its terms are ±0 and change no sum but the sign of a zero).
 #[derive(Debug, Clone)]
 pub struct OutputRows {
     channels: Vec<usize>,
-    state_rows: Vec<[f64; STATE_COUNT]>,
-    input_rows: Vec<[f64; INPUT_COUNT]>,
+    /// (j, C's column j over the rows) of the columns not all 0
+    state_columns: Vec<(usize, Vec<f64>)>,
+    /// (j, D's column j over the rows) of the columns not all 0
+    input_columns: Vec<(usize, Vec<f64>)>,
     /// (row, constant part) of the rows with one (the total tyre loads)
     static_parts: Vec<(usize, f64)>,
 }
@@ -417,16 +422,16 @@ impl OutputRows {
                 "output index {c} is not below {OUTPUT_COUNT}"
             );
         }
+        let columns = |count: usize, m: &dyn Fn(usize, usize) -> f64| -> Vec<(usize, Vec<f64>)> {
+            (0..count)
+                .map(|j| (j, channels.iter().map(|&c| m(c, j)).collect::<Vec<f64>>()))
+                .filter(|(_, column)| column.iter().any(|&v| v != 0.0))
+                .collect()
+        };
         OutputRows {
             channels: channels.to_vec(),
-            state_rows: channels
-                .iter()
-                .map(|&c| std::array::from_fn(|j| space.c[(c, j)]))
-                .collect(),
-            input_rows: channels
-                .iter()
-                .map(|&c| std::array::from_fn(|j| space.d[(c, j)]))
-                .collect(),
+            state_columns: columns(STATE_COUNT, &|c, j| space.c[(c, j)]),
+            input_columns: columns(INPUT_COUNT, &|c, j| space.d[(c, j)]),
             static_parts: channels
                 .iter()
                 .enumerate()
@@ -452,10 +457,33 @@ impl OutputRows {
     /// `y[k] = C[channels[k]] x + D[channels[k]] u`.
     #[inline]
     pub fn evaluate_into(&self, x: &State, u: &Input, y: &mut [f64]) {
-        for ((c, d), y) in self.state_rows.iter().zip(&self.input_rows).zip(&mut *y) {
-            let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
-            let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
-            *y = from_state + from_inputs;
+        let rows = self.channels.len();
+        let mut from_state = [0.0; OUTPUT_COUNT];
+        let mut from_inputs = [0.0; OUTPUT_COUNT];
+        // At most OUTPUT_COUNT rows unless a channel is asked twice: then by parts.
+        for start in (0..rows).step_by(OUTPUT_COUNT) {
+            let part = start..rows.min(start + OUTPUT_COUNT);
+            let (fs, fi) = (
+                &mut from_state[..part.len()],
+                &mut from_inputs[..part.len()],
+            );
+            fs.fill(0.0);
+            fi.fill(0.0);
+            for (j, column) in &self.state_columns {
+                let v = x[*j];
+                for (s, c) in fs.iter_mut().zip(&column[part.clone()]) {
+                    *s += c * v;
+                }
+            }
+            for (j, column) in &self.input_columns {
+                let v = u[*j];
+                for (s, d) in fi.iter_mut().zip(&column[part.clone()]) {
+                    *s += d * v;
+                }
+            }
+            for ((y, s), i) in y[part].iter_mut().zip(fs.iter()).zip(fi.iter()) {
+                *y = s + i;
+            }
         }
         for &(k, part) in &self.static_parts {
             y[k] += part;
