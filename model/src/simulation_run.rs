@@ -105,6 +105,9 @@ pub fn run_observed(
     }))
 }
 
+/// The histories of a run's recorded rows and its lift-off tally (when asked for).
+type Sampling = (Vec<Vec<f64>>, Option<LiftOffTally>);
+
 /// The sampling loop of [`run_observed`]: `samples + 1` samples `h` apart of the first
 /// `recorded` rows of `rows` (the rest are the total tyre loads when `lift_off_from` is set).
 fn sample(
@@ -115,7 +118,7 @@ fn sample(
     recorded: usize,
     lift_off_from: Option<usize>,
     mut progress: impl FnMut(f64) -> bool,
-) -> Result<Option<(Vec<Vec<f64>>, Option<LiftOffTally>)>, StepError> {
+) -> Result<Option<Sampling>, StepError> {
     let mut tally = lift_off_from.map(|_| LiftOffTally::default());
     let tally_from = lift_off_from.unwrap_or(usize::MAX);
     let mut values: Vec<Vec<f64>> = (0..recorded)
@@ -257,8 +260,8 @@ impl LinearSampler {
     fn road_indices() -> impl Iterator<Item = usize> {
         let road = ROAD_DISPLACEMENT..ROAD_DISPLACEMENT + WHEEL_COUNT;
         let road = road.chain(ROAD_VELOCITY..ROAD_VELOCITY + WHEEL_COUNT);
-        debug_assert!(ROAD_DISPLACEMENT + WHEEL_COUNT == ROAD_VELOCITY);
-        debug_assert!(ROAD_VELOCITY + WHEEL_COUNT <= INPUT_COUNT);
+        const { assert!(ROAD_DISPLACEMENT + WHEEL_COUNT == ROAD_VELOCITY) };
+        const { assert!(ROAD_VELOCITY + WHEEL_COUNT <= INPUT_COUNT) };
         road
     }
 
