@@ -500,9 +500,14 @@ impl OutputRows {
     /// the same order), at the cost of one row.
     #[inline]
     pub fn evaluate_row(&self, k: usize, x: &State, u: &Input) -> f64 {
-        let (c, d) = (&self.state_rows[k], &self.input_rows[k]);
-        let from_state = c.iter().zip(x.iter()).fold(0.0, |s, (c, x)| s + c * x);
-        let from_inputs = d.iter().zip(u.iter()).fold(0.0, |s, (d, u)| s + d * u);
+        let mut from_state = 0.0;
+        for (j, column) in &self.state_columns {
+            from_state += column[k] * x[*j];
+        }
+        let mut from_inputs = 0.0;
+        for (j, column) in &self.input_columns {
+            from_inputs += column[k] * u[*j];
+        }
         let mut y = from_state + from_inputs;
         if let Some(&(_, part)) = self.static_parts.iter().find(|&&(j, _)| j == k) {
             y += part;
