@@ -23,14 +23,20 @@
 //! of a new job, or [`SHARED_POLL_INTERVAL`] at most; a reaper thread hands the jobs of dead
 //! workers back ([`Store::reap_expired`]). The queue's bound counts the cluster's accepted jobs.
 
-use crate::store::postgres::JOBS_CHANNEL;
-use crate::store::space::Stored;
+//!
+//! By concern: [`run`] (running one job: its progress, its result), [`shared`] (the shared
+//! store's claims, its listener and its reaper).
+
+mod run;
+mod shared;
+
+pub use run::{plot_part, CSV_PART};
+pub use shared::SHARED_POLL_INTERVAL;
+
 use crate::store::{Status, Store};
-use agrivib_scenarios::{
-    channel_extract, run, time_series_csv, RunError, Scenario, ScenarioResult,
-};
+use agrivib_scenarios::Scenario;
+use shared::worker_id;
 use std::collections::{HashMap, VecDeque};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
@@ -51,12 +57,6 @@ pub const WATCHDOG_TICK: Duration = Duration::from_millis(20);
 const RETRY_AFTER_RANGE_S: (u64, u64) = (1, 60);
 /// The run time assumed before any job has finished, ms.
 const INITIAL_MEAN_RUN_MS: u64 = 1000;
-/// The longest an idle worker on a shared store waits before looking for a job again, should
-/// a `NOTIFY` be lost (its connection was down when the job came).
-pub const SHARED_POLL_INTERVAL: Duration = Duration::from_millis(1000);
-/// How long a result write to a shared store that cannot be reached is retried, at most, before
-/// the job is left to its lease (another worker runs it again).
-const RESULT_WRITE_RETRY: Duration = Duration::from_secs(120);
 
 /// How the queue is sized.
 #[derive(Debug, Clone)]
@@ -147,21 +147,6 @@ pub struct Queue {
     watchdog: Mutex<Option<JoinHandle<()>>>,
     /// This process's name in a shared store's leases: host and pid.
     worker_id: String,
-}
-
-/// `host:pid`, naming this process in the leases it holds.
-fn worker_id() -> String {
-    let mut name = [0u8; 256];
-    // SAFETY: the buffer is valid for its length; gethostname NUL-terminates within it or
-    // truncates, and the last byte stays 0.
-    let status = unsafe { libc::gethostname(name.as_mut_ptr().cast(), name.len() - 1) };
-    let host = if status == 0 {
-        let end = name.iter().position(|&b| b == 0).unwrap_or(0);
-        String::from_utf8_lossy(&name[..end]).into_owned()
-    } else {
-        "unknown-host".to_string()
-    };
-    format!("{host}:{}", std::process::id())
 }
 
 /// Runs blocking store work from wherever this is called: on the async runtime it leaves
@@ -497,289 +482,6 @@ impl Queue {
         }
     }
 
-    /// Takes a job from the shared store, waiting for a `NOTIFY` (or the poll interval) while
-    /// there is none.
-    fn next_claim(&self) -> Option<Waiting> {
-        loop {
-            let seen = {
-                let state = lock(&self.state);
-                if state.stopping {
-                    return None;
-                }
-                state.wakes
-            };
-            match self.store.claim(&self.worker_id) {
-                Ok(Some(claim)) => {
-                    return Some(Waiting {
-                        id: claim.id,
-                        scenario: None,
-                        claimed: Some((claim.lease_id, claim.scenario)),
-                    })
-                }
-                Ok(None) => {}
-                Err(e) => crate::note!("agrivib: taking a job from the store: {e}"),
-            }
-            let state = lock(&self.state);
-            // A wake-up that came while claiming is not waited for.
-            if !state.stopping && state.wakes == seen {
-                drop(
-                    self.wake
-                        .wait_timeout(state, SHARED_POLL_INTERVAL)
-                        .unwrap_or_else(|poisoned| poisoned.into_inner()),
-                );
-            }
-        }
-    }
-
-    /// Wakes the idle workers to look for a job (a `NOTIFY` came, or jobs were handed back).
-    fn wake_workers(&self) {
-        lock(&self.state).wakes += 1;
-        self.wake.notify_all();
-    }
-
-    /// On a shared store: the reaper thread, and (with workers) the `LISTEN` thread.
-    fn start_shared_threads(self: &Arc<Self>) {
-        let queue = Arc::clone(self);
-        std::thread::Builder::new()
-            .name("agrivib-reaper".into())
-            .spawn(move || queue.reap_until_stopped())
-            .expect("spawn the reaper thread");
-        if self.settings.workers > 0 {
-            let queue = Arc::clone(self);
-            std::thread::Builder::new()
-                .name("agrivib-listener".into())
-                .spawn(move || queue.listen_until_stopped())
-                .expect("spawn the listener thread");
-        }
-    }
-
-    /// Hands back the jobs whose lease has passed (their worker died, or was cut off), every
-    /// quarter of a lease.
-    fn reap_until_stopped(&self) {
-        let lease = self
-            .store
-            .postgres()
-            .map_or(Duration::from_secs(30), |pg| pg.lease());
-        let interval = (lease / 4).clamp(Duration::from_millis(100), Duration::from_secs(5));
-        while !lock(&self.state).stopping {
-            match self.store.reap_expired(MAX_RUN_ATTEMPTS) {
-                Ok(reaped) if reaped.requeued + reaped.failed > 0 => {
-                    crate::note!(
-                        "agrivib: {} jobs whose worker stopped reporting are queued again, {} \
-                         failed (interrupted {MAX_RUN_ATTEMPTS} times)",
-                        reaped.requeued,
-                        reaped.failed
-                    );
-                    self.wake_workers();
-                }
-                Ok(_) => {}
-                Err(e) => crate::note!("agrivib: looking for expired leases: {e}"),
-            }
-            std::thread::sleep(interval);
-        }
-    }
-
-    /// Listens for new jobs on the store's channel and wakes the workers; reconnects when the
-    /// connection breaks (the workers poll meanwhile).
-    fn listen_until_stopped(&self) {
-        use postgres::fallible_iterator::FallibleIterator;
-        let Some(pg) = self.store.postgres() else {
-            return;
-        };
-        while !lock(&self.state).stopping {
-            let mut client = match pg.dedicated_connection() {
-                Ok(client) => client,
-                Err(_) => {
-                    std::thread::sleep(SHARED_POLL_INTERVAL);
-                    continue;
-                }
-            };
-            if client
-                .batch_execute(&format!("LISTEN {JOBS_CHANNEL}"))
-                .is_err()
-            {
-                std::thread::sleep(SHARED_POLL_INTERVAL);
-                continue;
-            }
-            // Jobs may have come while nobody here listened.
-            self.wake_workers();
-            while !lock(&self.state).stopping && !client.is_closed() {
-                let next = client
-                    .notifications()
-                    .timeout_iter(Duration::from_millis(250))
-                    .next()
-                    .map(|n| n.is_some());
-                match next {
-                    Ok(true) => self.wake_workers(),
-                    Ok(false) => {}
-                    Err(_) => break,
-                }
-            }
-        }
-    }
-
-    fn execute(&self, job: &Waiting, flag: &AtomicU8) -> Result<(), crate::store::StoreError> {
-        let id = job.id.as_str();
-        let lease = job.claimed.as_ref().map(|(lease, _)| lease.as_str());
-        // A claimed job is running already; a local one starts unless dismissed meanwhile.
-        if lease.is_none() && !self.store.start(id)? {
-            return Ok(());
-        }
-        let parsed = match (&job.scenario, &job.claimed) {
-            (Some(scenario), _) => Ok(Arc::clone(scenario)),
-            (None, Some((_, text))) => parse_stored_scenario(text).map(Arc::new),
-            (None, None) => self.stored_scenario(id).map(Arc::new),
-        };
-        let scenario = match parsed {
-            Ok(scenario) => scenario,
-            Err(reason) => {
-                self.store.fail_held(id, lease, &reason)?;
-                return Ok(());
-            }
-        };
-        let started = Instant::now();
-        if let Some(job) = lock(&self.running).get_mut(id) {
-            job.deadline = Some(started + self.settings.job_time_limit);
-        }
-        let mut last_write = started;
-        let mut last_progress = 0u8;
-        let store = &self.store;
-        // On a shared store every write renews the lease, so one is made every interval even
-        // when the progress has not moved.
-        let shared = lease.is_some();
-        let outcome = catch_unwind(AssertUnwindSafe(|| {
-            run(&scenario, &mut |fraction: f64| {
-                if flag.load(Ordering::Relaxed) != KEEP_RUNNING {
-                    return false;
-                }
-                let now = Instant::now();
-                let progress = (fraction * 100.0).clamp(0.0, 100.0) as u8;
-                if (progress > last_progress || shared)
-                    && now.duration_since(last_write) >= PROGRESS_WRITE_INTERVAL
-                {
-                    // A lost progress write is not worth failing the job for.
-                    match store.heartbeat(id, lease, progress) {
-                        Ok(true) => {
-                            last_write = now;
-                            last_progress = progress;
-                        }
-                        Ok(false) => {
-                            crate::note!(
-                                "agrivib: job {id}: no longer this worker's (dismissed, failed, or \
-                                 its lease passed to another worker); stopped"
-                            );
-                            // Whoever moved the job recorded its outcome.
-                            flag.compare_exchange(
-                                KEEP_RUNNING,
-                                STOP_CANCELLED,
-                                Ordering::SeqCst,
-                                Ordering::SeqCst,
-                            )
-                            .ok();
-                            return false;
-                        }
-                        // The shared store is out of reach: try again next interval.
-                        Err(_) if shared => last_write = now,
-                        Err(_) => {}
-                    }
-                }
-                true
-            })
-        }));
-        self.record_run_time(started.elapsed());
-        match outcome {
-            Ok(Ok(result)) => match serde_json::to_string(&result)
-                .and_then(|body| Ok((body, result_parts(&result)?)))
-            {
-                Ok((body, parts)) => self.store_result(id, lease, &body, &parts),
-                Err(e) => {
-                    self.store.fail_held(
-                        id,
-                        lease,
-                        &format!("internal error: the result does not serialise: {e}"),
-                    )?;
-                }
-            },
-            // Dismissed or failed in the store already by whoever set the flag.
-            Ok(Err(RunError::Cancelled)) => match flag.load(Ordering::SeqCst) {
-                STOP_CANCELLED | STOP_TIMED_OUT => {}
-                STOP_SHUTDOWN => self.store.release(id, lease)?,
-                _ => {
-                    self.store
-                        .fail_held(id, lease, "the run stopped without finishing")?;
-                }
-            },
-            Ok(Err(RunError::Failed(reason))) => {
-                self.store.fail_held(id, lease, &reason)?;
-            }
-            Err(panic) => {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                self.store.fail_held(
-                    id,
-                    lease,
-                    &format!("internal error: the run panicked: {what}"),
-                )?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Stores a result; one that cannot be stored (over a limit, the quota, the disk's room,
-    /// or the write fails) fails its job with the reason: never a job left running.
-    /// On a shared store the write is retried while the database is out of reach (for
-    /// [`RESULT_WRITE_RETRY`] at most), and a result that comes after the job left this
-    /// worker's lease is discarded, with a line on stderr.
-    fn store_result(&self, id: &str, lease: Option<&str>, body: &str, parts: &[(String, String)]) {
-        let first_try = Instant::now();
-        let reason = loop {
-            match self.store.succeed_held(id, lease, body, parts) {
-                Ok(Stored::Stored) => return,
-                Ok(Stored::Dismissed) => {
-                    if lease.is_some() {
-                        crate::note!(
-                            "agrivib: job {id}: the job left this worker before its result came \
-                             (dismissed, failed, or its lease expired and another worker took \
-                             it): the late result is discarded"
-                        );
-                    }
-                    return;
-                }
-                Ok(Stored::Refused(reason)) => {
-                    break format!("the result was not stored: {reason}")
-                }
-                Err(e)
-                    if lease.is_some()
-                        && e.is_disk_trouble()
-                        && first_try.elapsed() < RESULT_WRITE_RETRY =>
-                {
-                    std::thread::sleep(SHARED_POLL_INTERVAL);
-                }
-                Err(e) => break format!("the result could not be stored: {e}"),
-            }
-        };
-        crate::note!("agrivib: job {id}: {reason}");
-        if let Err(e) = self.store.fail_held(id, lease, &reason) {
-            // The disk refused that too: the job reads as failed, and the store's probe writes
-            // it when the disk takes writes again (or the next start runs it again).
-            crate::note!("agrivib: job {id}: recording its failure: {e}");
-            self.store.defer_failure(id, &reason);
-        }
-    }
-
-    /// The scenario of a recovered job, parsed again from the store.
-    fn stored_scenario(&self, id: &str) -> Result<Scenario, String> {
-        let text = self
-            .store
-            .scenario(id)
-            .map_err(|e| e.to_string())?
-            .ok_or("the job's scenario is missing from the store")?;
-        parse_stored_scenario(&text)
-    }
-
     /// Keeps a moving mean of run times for the `Retry-After` estimate.
     fn record_run_time(&self, elapsed: Duration) {
         let sample = elapsed.as_millis().min(u64::MAX as u128) as u64;
@@ -791,34 +493,3 @@ impl Queue {
     }
 }
 
-/// A scenario as stored with its job (JSON), parsed and checked again.
-fn parse_stored_scenario(text: &str) -> Result<Scenario, String> {
-    let document: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("the stored scenario is not JSON: {e}"))?;
-    Scenario::from_value(&document)
-        .map_err(|e| format!("the stored scenario is no longer valid: {e}"))
-}
-
-/// Name of the stored part a channel's plot reads ([`result_parts`]).
-pub fn plot_part(channel: &str) -> String {
-    format!("plot/{channel}")
-}
-
-/// Name of the stored part the time series CSV is.
-pub const CSV_PART: &str = "timeseries.csv";
-
-/// What is stored beside a result so that a plot or the CSV reads only what it needs: each
-/// channel's extract (its statistics, PSD and time series) and, when the scenario asked for a
-/// time series, the CSV as served.
-fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, String)>> {
-    let mut parts = Vec::new();
-    for channel in &result.scenario().outputs {
-        if let Some(extract) = channel_extract(result, channel) {
-            parts.push((plot_part(channel), serde_json::to_string(&extract)?));
-        }
-    }
-    if let Some(csv) = time_series_csv(result) {
-        parts.push((CSV_PART.to_string(), csv));
-    }
-    Ok(parts)
-}
