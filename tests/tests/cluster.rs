@@ -10,6 +10,7 @@
 mod cluster_support;
 mod server_support;
 
+use agrivib::http::documents::StatusInfo;
 use cluster_support::{job_column, wait_all_finished, Setup, Worker};
 use serde_json::{json, Value};
 use server_support::postgres::{shared, Cluster};
@@ -104,6 +105,59 @@ fn sixty_jobs_all_run_once_to_completion_across_three_workers() {
     assert!(
         workers >= 2,
         "the jobs were spread over the workers ({workers} took any)"
+    );
+}
+
+/// The milliseconds of the day of an RFC 3339 time as the server writes it
+/// (`YYYY-MM-DDTHH:MM:SS.mmmZ`).
+fn ms_of_day(time: &str) -> i64 {
+    let clock = time
+        .split('T')
+        .nth(1)
+        .and_then(|t| t.strip_suffix('Z'))
+        .unwrap_or_else(|| panic!("not an RFC 3339 UTC time: {time}"));
+    let (hms, millis) = clock.split_once('.').unwrap();
+    let fields: Vec<i64> = hms.split(':').map(|f| f.parse().unwrap()).collect();
+    ((fields[0] * 60 + fields[1]) * 60 + fields[2]) * 1000 + millis.parse::<i64>().unwrap()
+}
+
+/// The bound on an idle cluster: a job starts within this of its 202.
+const IDLE_START: Duration = Duration::from_millis(100);
+/// Jobs submitted one at a time to an idle cluster; the median start is held to the bound.
+const IDLE_STARTS: usize = 7;
+
+/// From `created` (the server's clock as it stores the job, before its 202) to `started` (the
+/// worker's as it claims it), as both recorded them in the job, not as the test saw them: the
+/// median of several is held to the 100 ms. A worker that heard no `NOTIFY` would
+/// find each job at its next look, uniformly within the 1 s poll interval, so half of the starts
+/// would come after 500 ms; one slow start on a loaded machine does not fail the test, a lost
+/// wake-up does.
+#[test]
+fn on_an_idle_cluster_a_job_starts_within_100_ms_of_its_202() {
+    let _turn = one_at_a_time();
+    let cluster = shared();
+    let setup = Setup::start(cluster, "idle_start", 3, 1, LEASE_S);
+    let client = setup.client();
+    // The first job also waits for every worker's LISTEN to be in place.
+    let first = client.submit(&short_random_road(1.0));
+    wait_status(&setup, &first, "successful", FINISH);
+    let mut delays: Vec<i64> = (0..IDLE_STARTS)
+        .map(|_| {
+            let id = client.submit(&short_random_road(1.0));
+            let status: StatusInfo =
+                serde_json::from_value(wait_status(&setup, &id, "successful", FINISH)).unwrap();
+            let created = ms_of_day(&status.created);
+            let started = ms_of_day(status.started.as_deref().expect("a started time"));
+            (started - created).rem_euclid(86_400_000)
+        })
+        .collect();
+    delays.sort();
+    let median = delays[IDLE_STARTS / 2];
+    eprintln!("idle start delays (created → started), ms: {delays:?}");
+    assert!(
+        median <= IDLE_START.as_millis() as i64,
+        "the median job started {median} ms after it was stored (all: {delays:?})\n{}",
+        setup.logs()
     );
 }
 
@@ -329,8 +383,11 @@ fn an_older_binary_refuses_a_newer_schema_and_a_worker_needs_a_database() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(1), "{command}: {stderr}");
+        let known = agrivib::store::migrations::schema_version();
         assert!(
-            stderr.contains("schema is version 999, newer than this agrivib's 1"),
+            stderr.contains(&format!(
+                "schema is version 999, newer than this agrivib's {known}"
+            )),
             "{command}: {stderr}"
         );
         assert!(!String::from_utf8_lossy(&output.stdout).contains("listening on"));

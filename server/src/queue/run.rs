@@ -20,7 +20,11 @@ use std::time::{Duration, Instant};
 const RESULT_WRITE_RETRY: Duration = Duration::from_secs(120);
 
 impl Queue {
-    pub(super) fn execute(&self, job: &Waiting, flag: &AtomicU8) -> Result<(), crate::store::StoreError> {
+    pub(super) fn execute(
+        &self,
+        job: &Waiting,
+        flag: &AtomicU8,
+    ) -> Result<(), crate::store::StoreError> {
         let id = job.id.as_str();
         let lease = job.claimed.as_ref().map(|(lease, _)| lease.as_str());
         // A claimed job is running already; a local one starts unless dismissed meanwhile.

@@ -9,9 +9,10 @@ const MIGRATION_LOCK: i64 = 0x0061_6772_6976_6962; // "agrivib"
 
 /// The schema, one migration per version, applied in order; never edit one that was released,
 /// add the next.
-pub const MIGRATIONS: &[(i32, &str)] = &[(
-    1,
-    "CREATE TABLE jobs (
+pub const MIGRATIONS: &[(i32, &str)] = &[
+    (
+        1,
+        "CREATE TABLE jobs (
         seq            BIGSERIAL PRIMARY KEY,
         id             TEXT NOT NULL UNIQUE,
         batch_id       TEXT,
@@ -48,7 +49,81 @@ pub const MIGRATIONS: &[(i32, &str)] = &[(
         batch_id    TEXT,
         created_ms  BIGINT NOT NULL
     );",
-)];
+    ),
+    (
+        2,
+        // Results and their parts are stored as written, out of line but not compressed (as
+        // SQLite stores them): PostgreSQL's default compression (pglz) took 155 ms of the
+        // database's CPU for a 0.9 MB result of the 10 s random-road job, twice the run itself
+        // (tests/benches/cluster_load.rs, pg_stat_statements), and saved a quarter of the
+        // bytes.
+        //
+        // The bytes the quota counts, as a running total: summing `octet_length` over every
+        // stored document at each insert and each result grew with the store. The total is
+        // kept in 16 rows (`stored_bytes`), each transaction adding to the row of its
+        // connection's backend, so that concurrent writers do not queue on one row's lock; the
+        // store reads their sum. Statement triggers with transition tables keep it, whichever
+        // statement (an insert, a result, a delete, its cascade, the retention sweep) changes
+        // the rows; `octet_length` of a stored value reads its size, not the value.
+        "ALTER TABLE results ALTER COLUMN body SET STORAGE EXTERNAL;
+    ALTER TABLE result_parts ALTER COLUMN body SET STORAGE EXTERNAL;
+    CREATE TABLE stored_bytes (
+        shard INTEGER PRIMARY KEY,
+        bytes BIGINT NOT NULL
+    );
+    INSERT INTO stored_bytes (shard, bytes) SELECT shard, 0 FROM generate_series(0, 15) AS shard;
+    UPDATE stored_bytes SET bytes =
+        (SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM jobs)
+        + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM results)
+        + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM result_parts)
+        WHERE shard = 0;
+    CREATE FUNCTION agrivib_add_stored_bytes(delta BIGINT) RETURNS void LANGUAGE sql AS $$
+        UPDATE stored_bytes SET bytes = bytes + delta
+        WHERE delta <> 0 AND shard = pg_backend_pid() % 16
+    $$;
+    CREATE FUNCTION agrivib_count_scenarios() RETURNS trigger LANGUAGE plpgsql AS $$
+    BEGIN
+        IF TG_OP = 'INSERT' THEN
+            PERFORM agrivib_add_stored_bytes(
+                (SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM added));
+        ELSE
+            PERFORM agrivib_add_stored_bytes(
+                -(SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM removed));
+        END IF;
+        RETURN NULL;
+    END $$;
+    CREATE FUNCTION agrivib_count_bodies() RETURNS trigger LANGUAGE plpgsql AS $$
+    BEGIN
+        IF TG_OP IN ('INSERT', 'UPDATE') THEN
+            PERFORM agrivib_add_stored_bytes(
+                (SELECT COALESCE(SUM(octet_length(body)), 0) FROM added));
+        END IF;
+        IF TG_OP IN ('UPDATE', 'DELETE') THEN
+            PERFORM agrivib_add_stored_bytes(
+                -(SELECT COALESCE(SUM(octet_length(body)), 0) FROM removed));
+        END IF;
+        RETURN NULL;
+    END $$;
+    CREATE TRIGGER jobs_added AFTER INSERT ON jobs REFERENCING NEW TABLE AS added
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_scenarios();
+    CREATE TRIGGER jobs_removed AFTER DELETE ON jobs REFERENCING OLD TABLE AS removed
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_scenarios();
+    CREATE TRIGGER results_added AFTER INSERT ON results REFERENCING NEW TABLE AS added
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();
+    CREATE TRIGGER results_changed AFTER UPDATE ON results
+        REFERENCING OLD TABLE AS removed NEW TABLE AS added
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();
+    CREATE TRIGGER results_removed AFTER DELETE ON results REFERENCING OLD TABLE AS removed
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();
+    CREATE TRIGGER parts_added AFTER INSERT ON result_parts REFERENCING NEW TABLE AS added
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();
+    CREATE TRIGGER parts_changed AFTER UPDATE ON result_parts
+        REFERENCING OLD TABLE AS removed NEW TABLE AS added
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();
+    CREATE TRIGGER parts_removed AFTER DELETE ON result_parts REFERENCING OLD TABLE AS removed
+        FOR EACH STATEMENT EXECUTE FUNCTION agrivib_count_bodies();",
+    ),
+];
 
 /// The schema version this binary makes and reads.
 pub fn schema_version() -> i32 {

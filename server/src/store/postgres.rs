@@ -22,7 +22,9 @@
 use super::migrations::migrate;
 use super::space::{Condition, StoreLimits, StoreUsage, Stored};
 use super::{now_ms, IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status, StoreError};
-use postgres::{Client, Config, NoTls, Row, Transaction};
+use postgres::types::ToSql;
+use postgres::{Client, Config, NoTls, Row, Statement, Transaction};
+use std::collections::HashMap;
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -37,6 +39,11 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 const MAX_IDLE_CONNECTIONS: usize = 16;
 /// The database's clock, ms since the Unix epoch (leases are on it).
 const DB_NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
+
+/// The bytes the quota counts, kept by the tables' triggers ([`super::migrations`]).
+const USED_BYTES: &str = "SELECT COALESCE(SUM(bytes), 0)::bigint AS bytes FROM stored_bytes";
+/// Megabytes, in messages.
+const MB: f64 = 1e6;
 
 const RECORD_COLUMNS: &str =
     "id, batch_id, process_id, status, message, progress, created_ms, started_ms, finished_ms, updated_ms";
@@ -97,7 +104,7 @@ pub struct PgStore {
     config: Config,
     /// The URL without its password, for messages.
     shown: String,
-    idle: Mutex<Vec<Client>>,
+    idle: Mutex<Vec<Connection>>,
     limits: StoreLimits,
     /// A running job's lease.
     lease: Duration,
@@ -113,31 +120,97 @@ fn hold<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
         .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
+/// A connection and the statements prepared on it. The frequent statements (a claim, a
+/// progress write, a result, a status read) are parsed and planned once per connection, so
+/// that each use is one round trip to the database instead of two (prepare, then execute).
+struct Connection {
+    client: Client,
+    prepared: HashMap<String, Statement>,
+}
+
+impl std::ops::Deref for Connection {
+    type Target = Client;
+    fn deref(&self) -> &Client {
+        &self.client
+    }
+}
+
+impl std::ops::DerefMut for Connection {
+    fn deref_mut(&mut self) -> &mut Client {
+        &mut self.client
+    }
+}
+
+impl Connection {
+    fn new(client: Client) -> Connection {
+        Connection {
+            client,
+            prepared: HashMap::new(),
+        }
+    }
+
+    /// `sql` prepared on this connection (once).
+    fn statement(&mut self, sql: &str) -> Result<Statement, postgres::Error> {
+        if let Some(statement) = self.prepared.get(sql) {
+            return Ok(statement.clone());
+        }
+        let statement = self.client.prepare(sql)?;
+        self.prepared.insert(sql.to_string(), statement.clone());
+        Ok(statement)
+    }
+
+    /// Runs the prepared `sql`; the rows it changed.
+    fn run(&mut self, sql: &str, params: &[&(dyn ToSql + Sync)]) -> Result<u64, postgres::Error> {
+        let statement = self.statement(sql)?;
+        self.client.execute(&statement, params)
+    }
+
+    /// The one row, if any, of the prepared `sql`.
+    fn row(
+        &mut self,
+        sql: &str,
+        params: &[&(dyn ToSql + Sync)],
+    ) -> Result<Option<Row>, postgres::Error> {
+        let statement = self.statement(sql)?;
+        self.client.query_opt(&statement, params)
+    }
+
+    /// The rows of the prepared `sql`.
+    fn rows(
+        &mut self,
+        sql: &str,
+        params: &[&(dyn ToSql + Sync)],
+    ) -> Result<Vec<Row>, postgres::Error> {
+        let statement = self.statement(sql)?;
+        self.client.query(&statement, params)
+    }
+}
+
 /// A connection taken from the pool; back into it on drop unless it broke.
 struct Pooled<'a> {
     store: &'a PgStore,
-    client: Option<Client>,
+    connection: Option<Connection>,
 }
 
 impl std::ops::Deref for Pooled<'_> {
-    type Target = Client;
-    fn deref(&self) -> &Client {
-        self.client.as_ref().expect("a pooled connection")
+    type Target = Connection;
+    fn deref(&self) -> &Connection {
+        self.connection.as_ref().expect("a pooled connection")
     }
 }
 
 impl std::ops::DerefMut for Pooled<'_> {
-    fn deref_mut(&mut self) -> &mut Client {
-        self.client.as_mut().expect("a pooled connection")
+    fn deref_mut(&mut self) -> &mut Connection {
+        self.connection.as_mut().expect("a pooled connection")
     }
 }
 
 impl Drop for Pooled<'_> {
     fn drop(&mut self) {
-        if let Some(client) = self.client.take() {
+        if let Some(connection) = self.connection.take() {
             let mut idle = hold(&self.store.idle);
-            if !client.is_closed() && idle.len() < MAX_IDLE_CONNECTIONS {
-                idle.push(client);
+            if !connection.client.is_closed() && idle.len() < MAX_IDLE_CONNECTIONS {
+                idle.push(connection);
             }
         }
     }
@@ -182,7 +255,7 @@ impl PgStore {
             ))
         })?;
         migrate(&mut client)?;
-        hold(&store.idle).push(client);
+        hold(&store.idle).push(Connection::new(client));
         Ok(store)
     }
 
@@ -206,13 +279,13 @@ impl PgStore {
 
     fn connection(&self) -> Result<Pooled<'_>, StoreError> {
         let pooled = hold(&self.idle).pop();
-        let client = match pooled {
-            Some(client) if !client.is_closed() => client,
-            _ => self.config.connect(NoTls)?,
+        let connection = match pooled {
+            Some(connection) if !connection.client.is_closed() => connection,
+            _ => Connection::new(self.config.connect(NoTls)?),
         };
         Ok(Pooled {
             store: self,
-            client: Some(client),
+            connection: Some(connection),
         })
     }
 
@@ -240,11 +313,11 @@ impl PgStore {
     /// Runs `work` on a pooled connection, watched.
     fn with<T>(
         &self,
-        work: impl FnOnce(&mut Client) -> Result<T, postgres::Error>,
+        work: impl FnOnce(&mut Connection) -> Result<T, postgres::Error>,
     ) -> Result<T, StoreError> {
         let done = self
             .connection()
-            .and_then(|mut client| work(&mut client).map_err(StoreError::from));
+            .and_then(|mut connection| work(&mut connection).map_err(StoreError::from));
         self.watch(done)
     }
 
@@ -260,16 +333,16 @@ impl PgStore {
     /// the results that filled it).
     fn check_quota(&self) -> Result<(), StoreError> {
         let used = self.used_bytes()?;
+        self.note_quota(used)
+    }
+
+    /// Notes whether `used` bytes fill the quota: new jobs are refused while they do.
+    fn note_quota(&self, used: u64) -> Result<(), StoreError> {
         if used < self.limits.max_store_bytes {
             *hold(&self.full) = None;
             return Ok(());
         }
-        let reason = format!(
-            "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb); delete \
-             finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
-            used as f64 / 1e6,
-            self.limits.max_store_bytes as f64 / 1e6
-        );
+        let reason = self.full_reason(used);
         *hold(&self.full) = Some(reason.clone());
         Err(StoreError::Full(reason))
     }
@@ -290,14 +363,16 @@ impl PgStore {
         key: Option<IdempotencyKey<'_>>,
     ) -> Result<KeyTarget, StoreError> {
         let now = now_ms();
-        if let Some(key) = key {
-            // A replay is answered whatever the quota; new jobs only when it has room.
-            let target = self.key_target(key)?;
-            if target != KeyTarget::Free {
-                return Ok(target);
-            }
+        let Some(key) = key else {
+            return self.insert_unkeyed(jobs, batch_id, now);
+        };
+        // A replay is answered whatever the quota; new jobs only when it has room.
+        let target = self.key_target(key)?;
+        if target != KeyTarget::Free {
+            return Ok(target);
         }
         self.check_quota()?;
+        let key = Some(key);
         self.with(|client| {
             let mut tx = client.transaction()?;
             if let Some(key) = key {
@@ -336,9 +411,57 @@ impl PgStore {
         })
     }
 
+    /// Inserts jobs without an idempotency key: one statement (one round trip) that checks the
+    /// quota, inserts them in order and announces them.
+    fn insert_unkeyed(
+        &self,
+        jobs: &[NewJob],
+        batch_id: Option<&str>,
+        now: i64,
+    ) -> Result<KeyTarget, StoreError> {
+        let ids: Vec<&str> = jobs.iter().map(|j| j.id.as_str()).collect();
+        let processes: Vec<&str> = jobs.iter().map(|j| j.process_id.as_str()).collect();
+        let scenarios: Vec<&str> = jobs.iter().map(|j| j.scenario.as_str()).collect();
+        let max_bytes = self.limits.max_store_bytes.min(i64::MAX as u64) as i64;
+        let (inserted, used) = self.with(|client| {
+            let row = client.row(
+                &format!(
+                    "WITH used AS ({USED_BYTES}),
+                     added AS (
+                         INSERT INTO jobs (id, batch_id, process_id, scenario, status, message,
+                             created_ms, updated_ms)
+                         SELECT job.id, $4::text, job.process, job.scenario, 'accepted',
+                             'queued', $5::bigint, $5::bigint
+                         FROM unnest($1::text[], $2::text[], $3::text[]) WITH ORDINALITY
+                             AS job (id, process, scenario, n)
+                         WHERE (SELECT bytes FROM used) < $6::bigint
+                         ORDER BY job.n
+                         RETURNING 1),
+                     announced AS (
+                         SELECT pg_notify('{JOBS_CHANNEL}', '')
+                         WHERE EXISTS (SELECT 1 FROM added))
+                     SELECT (SELECT COUNT(*) FROM added), (SELECT bytes FROM used),
+                         (SELECT COUNT(*) FROM announced)"
+                ),
+                &[&ids, &processes, &scenarios, &batch_id, &now, &max_bytes],
+            )?;
+            Ok(row.map_or((0, 0), |row| (row.get::<_, i64>(0), row.get::<_, i64>(1))))
+        })?;
+        self.note_quota(used.max(0) as u64)?;
+        if inserted as usize != jobs.len() {
+            // The quota had room when the statement began, so every job went in: anything else
+            // is not a state this store can be in.
+            return Err(StoreError::Schema(format!(
+                "PostgreSQL: {inserted} of {} jobs were inserted",
+                jobs.len()
+            )));
+        }
+        Ok(KeyTarget::Free)
+    }
+
     pub fn job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
         self.with(|client| {
-            let row = client.query_opt(
+            let row = client.row(
                 &format!("SELECT {RECORD_COLUMNS} FROM jobs WHERE id = $1"),
                 &[&id],
             )?;
@@ -377,11 +500,9 @@ impl PgStore {
 
     fn one_text(&self, sql: &str, args: &[&str]) -> Result<Option<String>, StoreError> {
         self.with(|client| {
-            let params: Vec<&(dyn postgres::types::ToSql + Sync)> = args
-                .iter()
-                .map(|a| a as &(dyn postgres::types::ToSql + Sync))
-                .collect();
-            Ok(client.query_opt(sql, &params)?.map(|row| row.get(0)))
+            let params: Vec<&(dyn ToSql + Sync)> =
+                args.iter().map(|a| a as &(dyn ToSql + Sync)).collect();
+            Ok(client.row(sql, &params)?.map(|row| row.get(0)))
         })
     }
 
@@ -404,8 +525,9 @@ impl PgStore {
     pub fn waiting(&self) -> Result<u64, StoreError> {
         self.with(|client| {
             let n: i64 = client
-                .query_one("SELECT COUNT(*) FROM jobs WHERE status = 'accepted'", &[])?
-                .get(0);
+                .rows("SELECT COUNT(*) FROM jobs WHERE status = 'accepted'", &[])?
+                .first()
+                .map_or(0, |row| row.get(0));
             Ok(n as u64)
         })
     }
@@ -417,7 +539,7 @@ impl PgStore {
         let lease_ms = self.lease.as_millis() as i64;
         let now = now_ms();
         self.with(|client| {
-            let row = client.query_opt(
+            let row = client.row(
                 &format!(
                     "UPDATE jobs SET status = 'running', started_ms = $4, updated_ms = $4,
                          progress = 0, attempts = attempts + 1, message = 'running',
@@ -462,10 +584,17 @@ impl PgStore {
         let progress = i32::from(progress.min(100));
         let now = now_ms();
         self.with(|client| {
-            let changed = client.execute(
+            // Not waiting for the commit to reach the disk (`synchronous_commit` off for this
+            // one transaction, set in the statement itself so that the write stays one round
+            // trip): a progress write lost in a crash of the database costs a lease that ends
+            // early (the job runs again, to the same result), and the state changes that matter
+            // (accepted, the claim, the result, a failure) are all committed durably.
+            let changed = client.run(
                 &format!(
-                    "UPDATE jobs SET progress = GREATEST(progress, $3), updated_ms = $4,
+                    "WITH relaxed AS (SELECT set_config('synchronous_commit', 'off', true))
+                     UPDATE jobs SET progress = GREATEST(progress, $3), updated_ms = $4,
                          lease_until_ms = {DB_NOW_MS} + $5
+                     FROM relaxed
                      WHERE id = $1 AND status = 'running' AND ($2::text IS NULL OR lease_id = $2)"
                 ),
                 &[&id, &lease, &progress, &now, &lease_ms],
@@ -474,9 +603,11 @@ impl PgStore {
         })
     }
 
-    /// running (under `lease`) → successful with its result and parts, in one transaction.
-    /// [`Stored::Dismissed`] when the job is no longer running under that lease: nothing is
-    /// stored. A result over the per-job limit or the quota is refused.
+    /// running (under `lease`) → successful with its result and parts, in one statement (one
+    /// round trip): the job's row, its result and its parts are written together only if the
+    /// job is still running under `lease` and the quota has room for them. [`Stored::Dismissed`]
+    /// when the job is no longer running under that lease: nothing is stored. A result over
+    /// the per-job limit or the quota is refused.
     pub fn succeed(
         &self,
         id: &str,
@@ -484,85 +615,92 @@ impl PgStore {
         result: &str,
         parts: &[(String, String)],
     ) -> Result<Stored, StoreError> {
-        let stored_bytes = result.len() + parts.iter().map(|(_, b)| b.len()).sum::<usize>();
-        if let Some(reason) = self.refusal(result.len() as u64, stored_bytes as u64) {
-            return Ok(Stored::Refused(reason));
-        }
-        let now = now_ms();
-        self.with(|client| {
-            let mut tx = client.transaction()?;
-            let changed = tx.execute(
-                "UPDATE jobs SET status = 'successful', progress = 100, finished_ms = $3,
-                     updated_ms = $3, message = 'finished', lease_until_ms = NULL
-                 WHERE id = $1 AND status = 'running' AND ($2::text IS NULL OR lease_id = $2)",
-                &[&id, &lease, &now],
-            )?;
-            if changed != 1 {
-                return Ok(Stored::Dismissed);
-            }
-            tx.execute(
-                "INSERT INTO results (job_id, body) VALUES ($1, $2)
-                 ON CONFLICT (job_id) DO UPDATE SET body = EXCLUDED.body",
-                &[&id, &result],
-            )?;
-            for (name, body) in parts {
-                tx.execute(
-                    "INSERT INTO result_parts (job_id, name, body) VALUES ($1, $2, $3)
-                     ON CONFLICT (job_id, name) DO UPDATE SET body = EXCLUDED.body",
-                    &[&id, name, body],
-                )?;
-            }
-            tx.commit()?;
-            Ok(Stored::Stored)
-        })
-    }
-
-    /// Why a result may not be stored: over the per-job limit, or over what the quota has left.
-    fn refusal(&self, result_bytes: u64, bytes: u64) -> Option<String> {
         let limits = self.limits;
-        const MB: f64 = 1e6;
-        if result_bytes > limits.max_result_bytes {
-            return Some(format!(
+        if result.len() as u64 > limits.max_result_bytes {
+            return Ok(Stored::Refused(format!(
                 "the result is {:.1} MB, over the per-job limit of {:.1} MB (--max-result-mb); ask \
                  for less (a shorter duration, a lower time_series rate, fewer outputs)",
-                result_bytes as f64 / MB,
+                result.len() as f64 / MB,
                 limits.max_result_bytes as f64 / MB
-            ));
+            )));
         }
-        let used = self.used_bytes().unwrap_or(0);
-        if used.saturating_add(bytes) > limits.max_store_bytes {
-            *hold(&self.full) = Some(format!(
-                "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb); \
-                 delete finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
-                used as f64 / MB,
-                limits.max_store_bytes as f64 / MB
-            ));
-            return Some(format!(
-                "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb) and \
-                 this result takes {:.1} MB; delete finished jobs (DELETE /v1/jobs/{{id}}) or \
-                 raise --max-store-mb",
-                used as f64 / MB,
-                limits.max_store_bytes as f64 / MB,
-                bytes as f64 / MB
-            ));
+        let stored_bytes = result.len() + parts.iter().map(|(_, b)| b.len()).sum::<usize>();
+        let stored_bytes = stored_bytes as i64;
+        let max_bytes = limits.max_store_bytes.min(i64::MAX as u64) as i64;
+        let names: Vec<&str> = parts.iter().map(|(name, _)| name.as_str()).collect();
+        let bodies: Vec<&str> = parts.iter().map(|(_, body)| body.as_str()).collect();
+        let now = now_ms();
+        let (changed, used) = self.with(|client| {
+            let row = client.row(
+                &format!(
+                    "WITH used AS ({USED_BYTES}),
+                     done AS (
+                         UPDATE jobs SET status = 'successful', progress = 100,
+                             finished_ms = $3, updated_ms = $3, message = 'finished',
+                             lease_until_ms = NULL
+                         WHERE id = $1 AND status = 'running'
+                             AND ($2::text IS NULL OR lease_id = $2)
+                             AND (SELECT bytes FROM used) + $7::bigint <= $8::bigint
+                         RETURNING id),
+                     result AS (
+                         INSERT INTO results (job_id, body) SELECT id, $4::text FROM done
+                         ON CONFLICT (job_id) DO UPDATE SET body = EXCLUDED.body),
+                     parts AS (
+                         INSERT INTO result_parts (job_id, name, body)
+                         SELECT done.id, part.name, part.body
+                         FROM done, unnest($5::text[], $6::text[]) AS part (name, body)
+                         ON CONFLICT (job_id, name) DO UPDATE SET body = EXCLUDED.body)
+                     SELECT (SELECT COUNT(*) FROM done), (SELECT bytes FROM used)"
+                ),
+                &[
+                    &id,
+                    &lease,
+                    &now,
+                    &result,
+                    &names,
+                    &bodies,
+                    &stored_bytes,
+                    &max_bytes,
+                ],
+            )?;
+            Ok(row.map_or((0, 0), |row| (row.get::<_, i64>(0), row.get::<_, i64>(1))))
+        })?;
+        if changed == 1 {
+            return Ok(Stored::Stored);
         }
-        None
+        let used = used.max(0) as u64;
+        if used.saturating_add(stored_bytes as u64) <= limits.max_store_bytes {
+            return Ok(Stored::Dismissed);
+        }
+        *hold(&self.full) = Some(self.full_reason(used));
+        Ok(Stored::Refused(format!(
+            "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb) and \
+             this result takes {:.1} MB; delete finished jobs (DELETE /v1/jobs/{{id}}) or \
+             raise --max-store-mb",
+            used as f64 / MB,
+            limits.max_store_bytes as f64 / MB,
+            stored_bytes as f64 / MB
+        )))
+    }
+
+    /// Why new jobs are refused when the store holds `used` bytes.
+    fn full_reason(&self, used: u64) -> String {
+        format!(
+            "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb); delete \
+             finished jobs (DELETE /v1/jobs/{{id}}) or raise --max-store-mb",
+            used as f64 / MB,
+            self.limits.max_store_bytes as f64 / MB
+        )
     }
 
     /// The bytes of the stored documents (scenarios, results and their parts): what the quota
     /// counts. Not the tables' size, which PostgreSQL does not shrink at a delete (the space is
-    /// reused by later rows), so that a delete frees quota at once, as on SQLite.
+    /// reused by later rows), so that a delete frees quota at once, as on SQLite. Kept as a
+    /// running total by the tables' triggers ([`super::migrations`]), so reading it costs the
+    /// same however many jobs the store holds.
     fn used_bytes(&self) -> Result<u64, StoreError> {
         self.with(|client| {
-            let bytes: i64 = client
-                .query_one(
-                    "SELECT ((SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM jobs)
-                         + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM results)
-                         + (SELECT COALESCE(SUM(octet_length(body)), 0) FROM result_parts)
-                         )::bigint",
-                    &[],
-                )?
-                .get(0);
+            let bytes: i64 = client.row(USED_BYTES, &[])?.map_or(0, |row| row.get(0));
             Ok(bytes.max(0) as u64)
         })
     }
@@ -594,7 +732,7 @@ impl PgStore {
     pub fn fail(&self, id: &str, lease: Option<&str>, reason: &str) -> Result<bool, StoreError> {
         let now = now_ms();
         self.with(|client| {
-            let changed = client.execute(
+            let changed = client.run(
                 "UPDATE jobs SET status = 'failed', finished_ms = $3, updated_ms = $3,
                      message = $4, lease_until_ms = NULL
                  WHERE id = $1 AND (status = 'accepted'

@@ -134,6 +134,8 @@ pub struct Cluster {
     pub dir: PathBuf,
     pub port: u16,
     child: Mutex<Option<Child>>,
+    /// `-c NAME=VALUE` settings beyond the harness's own.
+    settings: Vec<String>,
 }
 
 /// A command to spawn, and where to send the child.
@@ -168,6 +170,12 @@ fn spawn_postgres(mut command: Command) -> Child {
 impl Cluster {
     /// A new cluster (initdb) under `target/pg-tests/NAME-PID-NANOS`, started.
     pub fn start(name: &str) -> Cluster {
+        Cluster::start_with(name, &[])
+    }
+
+    /// [`Cluster::start`] with these `NAME=VALUE` server settings too (the benchmark's
+    /// `shared_preload_libraries=pg_stat_statements`).
+    pub fn start_with(name: &str, settings: &[&str]) -> Cluster {
         let bin = bin_dir();
         let parent = target_dir().join("pg-tests");
         std::fs::create_dir_all(&parent).unwrap();
@@ -197,6 +205,7 @@ impl Cluster {
             dir,
             port: free_port(),
             child: Mutex::new(None),
+            settings: settings.iter().map(|s| s.to_string()).collect(),
         };
         cluster.start_server();
         cluster
@@ -227,6 +236,7 @@ impl Cluster {
                 "-c",
                 "max_connections=300",
             ])
+            .args(self.settings.iter().flat_map(|s| ["-c", s.as_str()]))
             .stdout(log.try_clone().unwrap())
             .stderr(log);
         *self.child.lock().unwrap() = Some(spawn_postgres(command));
