@@ -65,6 +65,9 @@ pub const MIGRATIONS: &[(i32, &str)] = &[
         // store reads their sum. Statement triggers with transition tables keep it, whichever
         // statement (an insert, a result, a delete, its cascade, the retention sweep) changes
         // the rows; `octet_length` of a stored value reads its size, not the value.
+        //
+        // `store_full`: a result refused for the quota makes the store full for every server
+        // (507 for new jobs) until a job is deleted, as on SQLite; deleting a job clears it.
         "ALTER TABLE results ALTER COLUMN body SET STORAGE EXTERNAL;
     ALTER TABLE result_parts ALTER COLUMN body SET STORAGE EXTERNAL;
     CREATE TABLE stored_bytes (
@@ -81,6 +84,10 @@ pub const MIGRATIONS: &[(i32, &str)] = &[
         UPDATE stored_bytes SET bytes = bytes + delta
         WHERE delta <> 0 AND shard = pg_backend_pid() % 16
     $$;
+    CREATE TABLE store_full (
+        only_row BOOLEAN PRIMARY KEY DEFAULT true CHECK (only_row),
+        reason   TEXT NOT NULL
+    );
     CREATE FUNCTION agrivib_count_scenarios() RETURNS trigger LANGUAGE plpgsql AS $$
     BEGIN
         IF TG_OP = 'INSERT' THEN
@@ -89,6 +96,9 @@ pub const MIGRATIONS: &[(i32, &str)] = &[
         ELSE
             PERFORM agrivib_add_stored_bytes(
                 -(SELECT COALESCE(SUM(octet_length(scenario)), 0) FROM removed));
+            IF EXISTS (SELECT 1 FROM removed) THEN
+                DELETE FROM store_full;
+            END IF;
         END IF;
         RETURN NULL;
     END $$;

@@ -332,12 +332,35 @@ impl PgStore {
     /// Refuses new jobs while the tables hold the quota or more (whichever process stored
     /// the results that filled it).
     fn check_quota(&self) -> Result<(), StoreError> {
-        let used = self.used_bytes()?;
-        self.note_quota(used)
+        let (used, refused) = self.quota_state()?;
+        self.note_quota(used, refused)
     }
 
-    /// Notes whether `used` bytes fill the quota: new jobs are refused while they do.
-    fn note_quota(&self, used: u64) -> Result<(), StoreError> {
+    /// The bytes of the stored documents (scenarios, results and their parts): what the quota
+    /// counts. Not the tables' size, which PostgreSQL does not shrink at a delete (the space is
+    /// reused by later rows), so that a delete frees quota at once, as on SQLite. Kept as a
+    /// running total by the tables' triggers ([`super::migrations`]), so reading it costs the
+    /// same however many jobs the store holds.
+    /// And why the store is full since a result was refused for the quota, if it is.
+    fn quota_state(&self) -> Result<(u64, Option<String>), StoreError> {
+        self.with(|client| {
+            let row = client.row(
+                &format!("SELECT ({USED_BYTES}), (SELECT reason FROM store_full)"),
+                &[],
+            )?;
+            Ok(row.map_or((0, None), |row| {
+                (row.get::<_, i64>(0).max(0) as u64, row.get(1))
+            }))
+        })
+    }
+
+    /// Notes whether the store is full: `used` bytes fill the quota, or a result was refused
+    /// for it (`refused`, until a job is deleted). New jobs are refused while it is.
+    fn note_quota(&self, used: u64, refused: Option<String>) -> Result<(), StoreError> {
+        if let Some(reason) = refused {
+            *hold(&self.full) = Some(reason.clone());
+            return Err(StoreError::Full(reason));
+        }
         if used < self.limits.max_store_bytes {
             *hold(&self.full) = None;
             return Ok(());
@@ -423,7 +446,7 @@ impl PgStore {
         let processes: Vec<&str> = jobs.iter().map(|j| j.process_id.as_str()).collect();
         let scenarios: Vec<&str> = jobs.iter().map(|j| j.scenario.as_str()).collect();
         let max_bytes = self.limits.max_store_bytes.min(i64::MAX as u64) as i64;
-        let (inserted, used) = self.with(|client| {
+        let (inserted, used, refused) = self.with(|client| {
             let row = client.row(
                 &format!(
                     "WITH used AS ({USED_BYTES}),
@@ -435,19 +458,22 @@ impl PgStore {
                          FROM unnest($1::text[], $2::text[], $3::text[]) WITH ORDINALITY
                              AS job (id, process, scenario, n)
                          WHERE (SELECT bytes FROM used) < $6::bigint
+                             AND NOT EXISTS (SELECT 1 FROM store_full)
                          ORDER BY job.n
                          RETURNING 1),
                      announced AS (
                          SELECT pg_notify('{JOBS_CHANNEL}', '')
                          WHERE EXISTS (SELECT 1 FROM added))
                      SELECT (SELECT COUNT(*) FROM added), (SELECT bytes FROM used),
-                         (SELECT COUNT(*) FROM announced)"
+                         (SELECT COUNT(*) FROM announced), (SELECT reason FROM store_full)"
                 ),
                 &[&ids, &processes, &scenarios, &batch_id, &now, &max_bytes],
             )?;
-            Ok(row.map_or((0, 0), |row| (row.get::<_, i64>(0), row.get::<_, i64>(1))))
+            Ok(row.map_or((0, 0, None), |row| {
+                (row.get::<_, i64>(0), row.get::<_, i64>(1), row.get(3))
+            }))
         })?;
-        self.note_quota(used.max(0) as u64)?;
+        self.note_quota(used.max(0) as u64, refused)?;
         if inserted as usize != jobs.len() {
             // The quota had room when the statement began, so every job went in: anything else
             // is not a state this store can be in.
@@ -672,15 +698,24 @@ impl PgStore {
         if used.saturating_add(stored_bytes as u64) <= limits.max_store_bytes {
             return Ok(Stored::Dismissed);
         }
-        *hold(&self.full) = Some(self.full_reason(used));
-        Ok(Stored::Refused(format!(
+        let reason = format!(
             "the store is full: it holds {:.1} MB of its {:.1} MB quota (--max-store-mb) and \
              this result takes {:.1} MB; delete finished jobs (DELETE /v1/jobs/{{id}}) or \
              raise --max-store-mb",
             used as f64 / MB,
             limits.max_store_bytes as f64 / MB,
             stored_bytes as f64 / MB
-        )))
+        );
+        // Full for every server until a job is deleted (as on SQLite), not only here.
+        self.with(|client| {
+            client.run(
+                "INSERT INTO store_full (reason) VALUES ($1)
+                 ON CONFLICT (only_row) DO UPDATE SET reason = EXCLUDED.reason",
+                &[&reason],
+            )
+        })?;
+        *hold(&self.full) = Some(reason.clone());
+        Ok(Stored::Refused(reason))
     }
 
     /// Why new jobs are refused when the store holds `used` bytes.
@@ -693,22 +728,13 @@ impl PgStore {
         )
     }
 
-    /// The bytes of the stored documents (scenarios, results and their parts): what the quota
-    /// counts. Not the tables' size, which PostgreSQL does not shrink at a delete (the space is
-    /// reused by later rows), so that a delete frees quota at once, as on SQLite. Kept as a
-    /// running total by the tables' triggers ([`super::migrations`]), so reading it costs the
-    /// same however many jobs the store holds.
-    fn used_bytes(&self) -> Result<u64, StoreError> {
-        self.with(|client| {
-            let bytes: i64 = client.row(USED_BYTES, &[])?.map_or(0, |row| row.get(0));
-            Ok(bytes.max(0) as u64)
-        })
-    }
-
     /// The store's sizes: the documents' bytes (the quota counts them) and the tables' size
     /// on the database's disk (which this process cannot see the free space of).
     pub fn usage(&self) -> Result<StoreUsage, StoreError> {
-        let used = self.used_bytes()?;
+        let (used, refused) = self.quota_state()?;
+        // `/healthz` reads the condition next: as the database has it, whichever process
+        // filled the store.
+        self.note_quota(used, refused).ok();
         let on_disk = self.with(|client| {
             let bytes: i64 = client
                 .query_one(
@@ -846,6 +872,9 @@ impl PgStore {
                 &[&cutoff_ms],
             )?;
             tx.commit()?;
+            if deleted > 0 {
+                *hold(&self.full) = None;
+            }
             Ok(deleted as usize)
         })
     }
