@@ -5,11 +5,17 @@
 //! accepts) at once stay under a stated memory bound; a plot or the CSV reads the part of the
 //! result stored for it, and a result stored without parts (by an older agrivib) is still
 //! plotted from the whole.
+//!
+//! On both stores (`AGRIVIB_TEST_STORE=postgres` runs it on PostgreSQL), but for the files:
+//! on PostgreSQL the quota's count of a deleted result drops at once too, while the tables'
+//! space is reused by later rows rather than given back to the file system (a `VACUUM FULL`
+//! is the database administrator's), so the files' shrinking is the SQLite store's alone.
 
 mod server_support;
 mod store_support;
 
 use serde_json::{json, Value};
+use server_support::postgres::{database_for, shared, testing_postgres};
 use server_support::{Server, TempDir, RANDOM_ROAD};
 use std::time::Duration;
 use store_support::{database, peak_rss_bytes, store_file_bytes};
@@ -94,8 +100,12 @@ fn deleted_results_give_their_space_back_to_the_disk() {
         assert_eq!(client.wait_finished(id, FINISH)["status"], "successful");
         results_bytes += client.get(&format!("/v1/jobs/{id}/results")).body.len() as u64;
     }
+    let on_files = !testing_postgres();
     let before = store_file_bytes(&dir.0);
-    assert!(before >= results_bytes, "{before} < {results_bytes}");
+    assert!(
+        !on_files || before >= results_bytes,
+        "{before} < {results_bytes}"
+    );
     let used_before = client.get("/healthz").json()["store"]["used_bytes"]
         .as_u64()
         .unwrap();
@@ -110,7 +120,7 @@ fn deleted_results_give_their_space_back_to_the_disk() {
         "results {results_bytes} B; files {before} B → {after} B; used {used_before} B → {used_after} B"
     );
     assert!(
-        before - after >= results_bytes * 9 / 10,
+        !on_files || before - after >= results_bytes * 9 / 10,
         "the files shrank by {} B of the {results_bytes} B deleted",
         before.saturating_sub(after)
     );
@@ -190,19 +200,37 @@ fn plots_and_the_csv_are_the_same_from_their_parts_and_from_the_whole_result() {
         (id, served)
     };
     // What an older agrivib left: the result without its parts.
-    let connection = rusqlite::Connection::open(database(&dir.0)).unwrap();
+    let parts = remove_parts(&dir.0, &id);
+    assert_eq!(parts, 5, "four plots and the CSV");
+    let server = Server::start(&dir.0, &[]);
+    assert_eq!(served(&server.client(), &id), from_parts);
+}
+
+/// Deletes every stored part from the store of the server on `dir` (SQLite's file, or its
+/// PostgreSQL database); how many the job `id` had.
+fn remove_parts(dir: &std::path::Path, id: &str) -> i64 {
+    if testing_postgres() {
+        let url = database_for(dir);
+        let name = url.rsplit('/').next().unwrap();
+        let count = shared()
+            .psql_on(
+                name,
+                &format!("SELECT count(*) FROM result_parts WHERE job_id = '{id}'"),
+            )
+            .unwrap();
+        shared().psql_on(name, "DELETE FROM result_parts").unwrap();
+        return count.parse().unwrap();
+    }
+    let connection = rusqlite::Connection::open(database(dir)).unwrap();
     let parts: i64 = connection
         .query_row(
             "SELECT count(*) FROM result_parts WHERE job_id = ?1",
-            [&id],
+            [id],
             |r| r.get(0),
         )
         .unwrap();
-    assert_eq!(parts, 5, "four plots and the CSV");
     connection.execute("DELETE FROM result_parts", []).unwrap();
-    drop(connection);
-    let server = Server::start(&dir.0, &[]);
-    assert_eq!(served(&server.client(), &id), from_parts);
+    parts
 }
 
 /// The CSV and every channel's plot of a job, as served.
