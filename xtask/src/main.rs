@@ -528,7 +528,13 @@ const DEBIAN_TOOLS: [(&str, &str); 5] = [
 /// workspace's tests, is on SQLite); the store tests of the SQLite file itself (its lock,
 /// integrity checks, disk, VACUUM and quota) are SQLite's only, and `cluster.rs` is
 /// PostgreSQL's.
-const POSTGRES_SUITES: [&str; 4] = ["http", "http_restart", "server_cancel", "server_cost"];
+const POSTGRES_SUITES: [&str; 5] = [
+    "http",
+    "http_restart",
+    "server_cancel",
+    "server_cost",
+    "store_storage",
+];
 
 /// Whether PostgreSQL's `initdb` is there (on PATH or in Debian's /usr/lib/postgresql/*/bin),
 /// as the tests' cluster harness looks for it.
