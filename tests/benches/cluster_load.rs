@@ -102,16 +102,9 @@ fn main() {
         server_support::POLL_INTERVAL
     );
     println!("cluster_load: store                         jobs  jobs/s   p50 s   p99 s");
-    // Durable as the SQLite store is (its commits reach the disk): the tests' clusters run
-    // without fsync, which would flatter PostgreSQL here.
-    let cluster = Cluster::start_with(
-        "bench",
-        &[
-            "shared_preload_libraries=pg_stat_statements",
-            "fsync=on",
-            "full_page_writes=on",
-        ],
-    );
+    // The harness's cluster runs with fsync off (its commits do not wait for the disk, as the
+    // SQLite store's do): the figure flatters PostgreSQL by what its fsyncs would cost.
+    let cluster = Cluster::start_with("bench", &["shared_preload_libraries=pg_stat_statements"]);
     println!(
         "cluster_load: PostgreSQL fsync = {}, synchronous_commit = {} (SQLite: synchronous = FULL)",
         cluster.psql("SHOW fsync").unwrap(),
