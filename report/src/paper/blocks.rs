@@ -36,16 +36,34 @@ struct BlockRuns {
     wide: RunResult,
     /// The preset as it is, with each of [`CONTACT_LENGTHS_M`] for the tyres.
     patched: Vec<RunResult>,
+    /// The total tyre loads of the runs drawn in Fig. 10 (full, road, patched), every sample.
+    drawn_loads: [RunResult; 4],
 }
 
 impl BlockRuns {
     fn new() -> Result<BlockRuns, ReportError> {
+        let kept = |s: &mut Scenario| s.time_series = full_series();
         let off = |s: &mut Scenario| {
-            s.time_series = full_series();
+            kept(s);
             s.engine.on = Some(false);
             s.motors.on = Some(false);
         };
-        let s = preset(PRESET_BLOCKS, |s| s.time_series = full_series())?;
+        let contact = |ell: f64| {
+            move |s: &mut Scenario| {
+                kept(s);
+                s.parameters.insert("tyre_contact_length".into(), ell);
+            }
+        };
+        // Each run drawn in Fig. 10 once more with the total tyre loads for its outputs (every
+        // sample kept): its lift-off bands.
+        let loads_of = |change: &dyn Fn(&mut Scenario)| {
+            let s = preset(PRESET_BLOCKS, |s| {
+                change(s);
+                s.outputs = TYRE_TOTAL_OUTPUTS.map(String::from).to_vec();
+            })?;
+            run_one(PRESET_BLOCKS, &s)
+        };
+        let s = preset(PRESET_BLOCKS, kept)?;
         let full = run_one(PRESET_BLOCKS, &s)?;
         let road = run_one(PRESET_BLOCKS, &preset(PRESET_BLOCKS, off)?)?;
         let wide = preset(PRESET_BLOCKS, |s| {
@@ -55,13 +73,14 @@ impl BlockRuns {
         let wide = run_one(PRESET_BLOCKS, &wide)?;
         let patched = CONTACT_LENGTHS_M
             .iter()
-            .map(|&ell| {
-                let s = preset(PRESET_BLOCKS, |s| {
-                    s.parameters.insert("tyre_contact_length".into(), ell);
-                })?;
-                run_one(PRESET_BLOCKS, &s)
-            })
+            .map(|&ell| run_one(PRESET_BLOCKS, &preset(PRESET_BLOCKS, contact(ell))?))
             .collect::<Result<_, _>>()?;
+        let drawn_loads = [
+            loads_of(&kept)?,
+            loads_of(&off)?,
+            loads_of(&contact(CONTACT_LENGTHS_M[0]))?,
+            loads_of(&contact(CONTACT_LENGTHS_M[1]))?,
+        ];
         let p = s.model_parameters();
         Ok(BlockRuns {
             s,
@@ -70,6 +89,7 @@ impl BlockRuns {
             road,
             wide,
             patched,
+            drawn_loads,
         })
     }
 }
@@ -83,12 +103,20 @@ struct Fluctuations {
     /// (peak |a_cab|, time) of each fluctuation, with and without the engine and motors.
     pk: Vec<(f64, f64)>,
     pk_road: Vec<(f64, f64)>,
+    /// The cab and its fluctuations' peaks with each of [`CONTACT_LENGTHS_M`].
+    cab_patched: Vec<Channel>,
+    pk_patched: Vec<Vec<(f64, f64)>>,
 }
 
 impl Fluctuations {
     fn new(r: &BlockRuns) -> Result<Fluctuations, ReportError> {
         let BlockRuns {
-            s, p, full, road, ..
+            s,
+            p,
+            full,
+            road,
+            patched,
+            ..
         } = r;
         let cab = Channel::of(full, "a_cab")?;
         let cab_road = Channel::of(road, "a_cab")?;
@@ -112,12 +140,19 @@ impl Fluctuations {
                 .collect()
         };
         let (pk, pk_road) = (peaks(&cab), peaks(&cab_road));
+        let cab_patched = patched
+            .iter()
+            .map(|r| Channel::of(r, "a_cab"))
+            .collect::<Result<Vec<_>, _>>()?;
+        let pk_patched = cab_patched.iter().map(peaks).collect();
         Ok(Fluctuations {
             cab,
             cab_road,
             arrivals,
             pk,
             pk_road,
+            cab_patched,
+            pk_patched,
         })
     }
 }
@@ -127,7 +162,8 @@ pub(super) fn block_sections(out: &mut Output) -> Result<(), ReportError> {
     table1(out, &r)?;
     let f = Fluctuations::new(&r)?;
     fig10_11(out, &r, &f);
-    fig10_figure(out, &r, &f);
+    fig10_envelopment(out, &f);
+    fig10_figure(out, &r, &f)?;
     fig12(out, &f);
     fig12_figure(out, &f);
     Ok(())
@@ -142,6 +178,7 @@ fn table1(out: &mut Output, r: &BlockRuns) -> Result<(), ReportError> {
         road,
         wide,
         patched,
+        ..
     } = r;
     out.heading("Table 1: RMS acceleration under the two-block test");
     out.text(&format!(
@@ -352,15 +389,84 @@ fn fig10_11(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
     );
 }
 
-/// Fig. 10, ours: the cab history over the blocks, with the paper's peaks.
-fn fig10_figure(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
+/// Fig. 10 with tyres that envelop the road: the fluctuations' peaks beside the point
+/// contact's, each run the preset as it is (nothing tuned).
+fn fig10_envelopment(out: &mut Output, f: &Fluctuations) {
+    let Fluctuations { pk, pk_patched, .. } = f;
+    let sim = stated::FLUCTUATION_PEAKS_SIMULATED;
+    out.text(&format!(
+        "The same peaks with tyres that envelop the road over a contact patch of {} m and {} m \
+         (`tyre_contact_length`, as in Table 1; the preset as it is otherwise, nothing fitted):",
+        val(CONTACT_LENGTHS_M[0]),
+        val(CONTACT_LENGTHS_M[1])
+    ));
+    let peak = |p: &(f64, f64)| format!("{} m/s² at {} s", num(p.0), num_digits(p.1, 3));
+    let (a, b) = (&pk_patched[0], &pk_patched[1]);
+    let mut rows = Vec::new();
+    for (k, (name, paper)) in [("first fluctuation", sim.0), ("second fluctuation", sim.1)]
+        .into_iter()
+        .enumerate()
+    {
+        rows.push([
+            format!("{name}: peak |a_cab|"),
+            format!("{} m/s²", val(paper)),
+            peak(&pk[k]),
+            peak(&a[k]),
+            peak(&b[k]),
+            format!(
+                "×{} and ×{}",
+                num_digits(a[k].0 / paper, 3),
+                num_digits(b[k].0 / paper, 3)
+            ),
+        ]);
+    }
+    rows.push([
+        "second / first peak".to_string(),
+        num_digits(sim.1 / sim.0, 3),
+        num_digits(pk[1].0 / pk[0].0, 3),
+        num_digits(a[1].0 / a[0].0, 3),
+        num_digits(b[1].0 / b[0].0, 3),
+        format!(
+            "×{} and ×{}",
+            num_digits(a[1].0 / a[0].0 / (sim.1 / sim.0), 3),
+            num_digits(b[1].0 / b[0].0 / (sim.1 / sim.0), 3)
+        ),
+    ]);
+    out.table(
+        &[
+            "quantity",
+            "paper simulation",
+            "ours, point contact",
+            &format!("ours, tyre contact {} m", val(CONTACT_LENGTHS_M[0])),
+            &format!("ours, tyre contact {} m", val(CONTACT_LENGTHS_M[1])),
+            "ours enveloping / paper simulation",
+        ],
+        &rows,
+    );
+}
+
+/// Fig. 10, ours: the cab history over the blocks, point contact and enveloping tyres, with
+/// the paper's peaks and the lift-off bands of the runs drawn.
+fn fig10_figure(out: &mut Output, r: &BlockRuns, f: &Fluctuations) -> Result<(), ReportError> {
     let s = &r.s;
-    let Fluctuations { cab, cab_road, .. } = f;
+    let Fluctuations {
+        cab,
+        cab_road,
+        cab_patched,
+        ..
+    } = f;
     let sim = stated::FLUCTUATION_PEAKS_SIMULATED;
     let test = stated::FLUCTUATION_PEAKS_TEST;
+    let drawn: Vec<&RunResult> = r.drawn_loads.iter().collect();
+    let shades = lift_off_shades(&drawn, s.duration_s)?;
+    let x_title = if shades.is_empty() {
+        "time [s]"
+    } else {
+        "time [s] (red: a wheel off the ground in a run drawn)"
+    };
     let mut chart = Chart::new(
         "Fig. 10, ours: cab acceleration over the two blocks",
-        Axis::linear("time [s]").range(0.0, s.duration_s),
+        Axis::linear(x_title).range(0.0, s.duration_s),
         Axis::linear("a_cab [m/s²]"),
     )
     .series(Series::new(
@@ -371,6 +477,21 @@ fn fig10_figure(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
         "road and blocks only",
         cab_road.history_points(s.duration_s),
     ));
+    for (c, ell, dash) in [
+        (&cab_patched[0], CONTACT_LENGTHS_M[0], Dash::Dashed),
+        (&cab_patched[1], CONTACT_LENGTHS_M[1], Dash::Dotted),
+    ] {
+        chart = chart.series(
+            Series::new(
+                format!("tyre contact {} m (engine and motors on)", val(ell)),
+                c.history_points(s.duration_s),
+            )
+            .dash(dash),
+        );
+    }
+    for shade in shades {
+        chart = chart.shade(shade);
+    }
     for (x, y, label) in [
         (
             stated::FLUCTUATION_S.0,
@@ -396,6 +517,7 @@ fn fig10_figure(out: &mut Output, r: &BlockRuns, f: &Fluctuations) {
         "Fig. 10, ours: cab acceleration over the blocks",
         chart,
     );
+    Ok(())
 }
 
 /// Fig. 12: the cab PSD's peaks and the paper's dB levels.

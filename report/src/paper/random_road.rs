@@ -4,7 +4,7 @@ use super::format::*;
 use super::runs::*;
 use super::{stated, Output};
 use super::{HISTORY_SHOWN_S, PRESET_COMPARE, PRESET_ROAD};
-use crate::chart::{Axis, Chart, Dash, Mark, Series};
+use crate::chart::{Axis, Chart, Dash, Mark, Series, Shade};
 use crate::ReportError;
 use agrivib_scenarios::{Method, PsdSettings, Scenario};
 
@@ -25,6 +25,9 @@ struct Runs {
     segments: f64,
     /// The lift-off row of both sides.
     lift_off: [String; 5],
+    /// Where a wheel is off the ground in the first [`HISTORY_SHOWN_S`] of each side.
+    coupled_shades: Vec<Shade>,
+    road_only_shades: Vec<Shade>,
 }
 
 impl Runs {
@@ -34,6 +37,16 @@ impl Runs {
             s.time_series = full_series();
         })?;
         let compare = run_compare(PRESET_COMPARE, &compare_s)?;
+        // Fig. 4's lift-off bands: the first HISTORY_SHOWN_S of the same two runs (the road
+        // does not depend on the duration), every sample of the total tyre loads, the start-up
+        // included.
+        let start_s = preset(PRESET_COMPARE, |s| {
+            s.outputs = TYRE_TOTAL_OUTPUTS.map(String::from).to_vec();
+            s.time_series = full_series();
+            s.duration_s = HISTORY_SHOWN_S;
+            s.settle_s = Some(0.0);
+        })?;
+        let start = run_compare(PRESET_COMPARE, &start_s)?;
         let coupled = Channel::of(&compare.coupled, "a_cab")?;
         let road_only = Channel::of(&compare.road_only, "a_cab")?;
         let spectral_s = preset(PRESET_ROAD, |s| {
@@ -64,6 +77,8 @@ impl Runs {
         ])?;
         Ok(Runs {
             lift_off,
+            coupled_shades: lift_off_shades(&[&start.coupled], HISTORY_SHOWN_S)?,
+            road_only_shades: lift_off_shades(&[&start.road_only], HISTORY_SHOWN_S)?,
             s: compare_s,
             coupled,
             road_only,
@@ -202,15 +217,19 @@ fn fig4(out: &mut Output, r: &Runs) {
 fn fig4_figures(out: &mut Output, r: &Runs) {
     let coupled = &r.coupled;
     let road_only = &r.road_only;
-    let history_chart = |title: &str, c: &Channel, marks: Vec<Mark>| {
-        let mut chart = Chart::new(
-            title,
-            Axis::linear("time [s]"),
-            Axis::linear("a_cab [m/s²]"),
-        )
-        .series(Series::new("", c.history_points(HISTORY_SHOWN_S)));
+    let history_chart = |title: &str, c: &Channel, marks: Vec<Mark>, shades: &[Shade]| {
+        let x_title = if shades.is_empty() {
+            "time [s]"
+        } else {
+            "time [s] (red: a wheel off the ground)"
+        };
+        let mut chart = Chart::new(title, Axis::linear(x_title), Axis::linear("a_cab [m/s²]"))
+            .series(Series::new("", c.history_points(HISTORY_SHOWN_S)));
         for m in marks {
             chart = chart.mark(m);
+        }
+        for shade in shades {
+            chart = chart.shade(shade.clone());
         }
         chart
     };
@@ -229,6 +248,7 @@ fn fig4_figures(out: &mut Output, r: &Runs) {
                 level(stated::STEADY_MAX_COUPLED, "paper: steady maximum 0.5"),
                 level(-stated::STEADY_MAX_COUPLED, ""),
             ],
+            &r.coupled_shades,
         ),
     );
     out.figure(
@@ -241,8 +261,20 @@ fn fig4_figures(out: &mut Output, r: &Runs) {
                 level(stated::STEADY_MAX_ROAD_ONLY, "paper: steady maximum 0.4"),
                 level(-stated::STEADY_MAX_ROAD_ONLY, ""),
             ],
+            &r.road_only_shades,
         ),
     );
+    out.text(&if r.coupled_shades.is_empty() && r.road_only_shades.is_empty() {
+        format!(
+            "No wheel leaves the ground in the {} s shown (the start-up included), so no band is shaded.",
+            val(HISTORY_SHOWN_S)
+        )
+    } else {
+        format!(
+            "Shaded red: where a wheel is off the ground (a total tyre load F_static + F_tyre below zero), in the {} s shown, the start-up from rest included (which the lift-off row leaves out).",
+            val(HISTORY_SHOWN_S)
+        )
+    });
 }
 
 /// Fig. 5: the cab PSD maxima and the tones.

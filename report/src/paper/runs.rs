@@ -1,5 +1,6 @@
 //! The paper's presets run through the scenario engine, and the channels the sections read.
 
+use crate::chart::{Shade, LIFT_OFF_FILL};
 use crate::ReportError;
 use agrivib_scenarios::limits::DEFAULT_SAMPLE_RATE_HZ;
 use agrivib_scenarios::request::preset_scenario;
@@ -111,6 +112,69 @@ pub(super) fn lift_off_text(r: &RunResult) -> Result<String, ReportError> {
     } else {
         lifted.join("; ")
     })
+}
+
+/// The outputs whose histories say where a wheel is off the ground: the total tyre loads.
+pub(super) const TYRE_TOTAL_OUTPUTS: [&str; 6] = [
+    "F_tyre_total_1",
+    "F_tyre_total_2",
+    "F_tyre_total_3",
+    "F_tyre_total_4",
+    "F_tyre_total_5",
+    "F_tyre_total_6",
+];
+
+/// The bands, s from rest, in which a wheel of any of `runs` is off the ground (a total tyre
+/// load `F_tyre_total_i` below zero in its history, the settle time included, which the
+/// lift-off report leaves out), up to `to_s`: each run of samples widened by half a sample on
+/// either side so that a single sample shows; the first labelled.
+pub(super) fn lift_off_shades(runs: &[&RunResult], to_s: f64) -> Result<Vec<Shade>, ReportError> {
+    let mut bands: Vec<(f64, f64)> = Vec::new();
+    for r in runs {
+        let ts = time_series_columns(r)
+            .ok_or_else(|| ReportError::missing("a run without its time series"))?;
+        let loads: Vec<&Vec<f64>> = TYRE_TOTAL_OUTPUTS
+            .iter()
+            .map(|name| {
+                ts.columns
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map(|(_, v)| v)
+                    .ok_or_else(|| ReportError::missing(format!("a run without {name}")))
+            })
+            .collect::<Result<_, _>>()?;
+        let half = 0.5 / ts.rate_hz;
+        let samples = loads.iter().map(|v| v.len()).min().unwrap_or(0);
+        let last = ((to_s * ts.rate_hz).floor() as usize + 1).min(samples);
+        let mut open: Option<usize> = None;
+        for k in 0..=last {
+            let off = k < last && loads.iter().any(|v| v[k] < 0.0);
+            match (off, open) {
+                (true, None) => open = Some(k),
+                (false, Some(a)) => {
+                    let t = |k: usize| k as f64 / ts.rate_hz;
+                    bands.push((t(a) - half, (t(k - 1) + half).min(to_s)));
+                    open = None;
+                }
+                _ => {}
+            }
+        }
+    }
+    bands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(bands
+        .into_iter()
+        .enumerate()
+        .map(|(k, (from, to))| Shade {
+            from: from.max(0.0),
+            to,
+            label: if k == 0 {
+                "lift-off".into()
+            } else {
+                String::new()
+            },
+            fill: LIFT_OFF_FILL,
+        })
+        .collect())
 }
 
 /// The lift-off row of a section's comparison: `sides` are (label, run).
