@@ -69,6 +69,30 @@ pub type ContactMask = u8;
 /// Every wheel on the road.
 pub const ALL_ON: ContactMask = (1 << WHEEL_COUNT) - 1;
 
+/// A row's entries that are not zero, `(index, value)` in order: a dot product over them is
+/// the dense row's, bit for bit (each term skipped is an exact zero). The wheels' rows touch a
+/// few of the state's and the inputs' entries each, and the contact test evaluates them after
+/// every piece.
+#[derive(Debug, Clone, Default)]
+struct SparseRow(Vec<(usize, f64)>);
+
+impl SparseRow {
+    fn of(dense: impl IntoIterator<Item = f64>) -> Self {
+        SparseRow(
+            dense
+                .into_iter()
+                .enumerate()
+                .filter(|&(_, v)| v != 0.0)
+                .collect(),
+        )
+    }
+
+    #[inline]
+    fn dot(&self, x: &[f64]) -> f64 {
+        self.0.iter().fold(0.0, |s, &(j, v)| s + v * x[j])
+    }
+}
+
 /// Whether a parameter set asks for unilateral contact.
 pub fn is_unilateral(p: &Parameters) -> bool {
     p.tyre_contact != 0.0
@@ -87,8 +111,8 @@ struct Configuration {
     a: StateMatrix,
     b: InputMatrix,
     /// wheel i's centre acceleration `a_i·Ÿ = acc_x[i]·x + acc_u[i]·u`
-    acc_x: [[f64; STATE_COUNT]; WHEEL_COUNT],
-    acc_u: [[f64; INPUT_COUNT]; WHEEL_COUNT],
+    acc_x: [SparseRow; WHEEL_COUNT],
+    acc_u: [SparseRow; WHEEL_COUNT],
     tables: Vec<LevelTable>,
 }
 
@@ -116,16 +140,18 @@ impl Configuration {
                 .copy_from(&(-space.mass_inverse * c));
         }
         let rows = &space.vehicle.wheel_rows;
-        let acc_x = std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * a[(DOF_COUNT + r, j)])
-            })
-        });
-        let acc_u = std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * b[(DOF_COUNT + r, j)])
-            })
-        });
+        let acc_x =
+            std::array::from_fn(|i| {
+                SparseRow::of((0..STATE_COUNT).map(|j| {
+                    (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * a[(DOF_COUNT + r, j)])
+                }))
+            });
+        let acc_u =
+            std::array::from_fn(|i| {
+                SparseRow::of((0..INPUT_COUNT).map(|j| {
+                    (0..DOF_COUNT).fold(0.0, |s, r| s + rows[(r, i)] * b[(DOF_COUNT + r, j)])
+                }))
+            });
         Configuration {
             a,
             b,
@@ -323,8 +349,8 @@ fn switch_inside(mask: ContactMask, wa: &Wheels, wb: &Wheels, h: f64) -> bool {
 /// The constants of the contact test.
 #[derive(Debug, Clone)]
 struct Tyres {
-    /// wheel centres' rows
-    rows: [[f64; DOF_COUNT]; WHEEL_COUNT],
+    /// wheel centres' rows `a_i` (over the displacements; the same over the velocities)
+    rows: [SparseRow; WHEEL_COUNT],
     /// static deflection `F_static_i / K(6+i)`, m
     static_deflection: [f64; WHEEL_COUNT],
     stiffness: [f64; WHEEL_COUNT],
@@ -339,7 +365,7 @@ impl Tyres {
         let p = &v.parameters;
         let stiffness = std::array::from_fn(|i| p.tyre_stiffness(i + 1));
         Tyres {
-            rows: std::array::from_fn(|i| std::array::from_fn(|r| v.wheel_rows[(r, i)])),
+            rows: std::array::from_fn(|i| SparseRow::of(v.wheel_rows.column(i).iter().copied())),
             static_deflection: std::array::from_fn(|i| v.static_loads[i] / stiffness[i]),
             stiffness,
             damping: std::array::from_fn(|i| p.tyre_damping(i + 1)),
@@ -358,13 +384,12 @@ impl Tyres {
             acceleration: [0.0; WHEEL_COUNT],
         };
         for i in 0..WHEEL_COUNT {
-            let row = &self.rows[i];
             let (mut y, mut yd) = (0.0, 0.0);
-            for r in 0..DOF_COUNT {
-                y += row[r] * x[r];
-                yd += row[r] * x[DOF_COUNT + r];
+            for &(r, a) in &self.rows[i].0 {
+                y += a * x[r];
+                yd += a * x[DOF_COUNT + r];
             }
-            let acc = dot(&configuration.acc_x[i], x.as_slice()) + dot(&configuration.acc_u[i], u);
+            let acc = configuration.acc_x[i].dot(x.as_slice()) + configuration.acc_u[i].dot(u);
             let delta = self.static_deflection[i] + u[ROAD_DISPLACEMENT + i] - y;
             let rate = u[ROAD_VELOCITY + i] - yd;
             let second = du[ROAD_VELOCITY + i] - acc;
@@ -393,11 +418,10 @@ impl Tyres {
         let mut delta = [0.0; WHEEL_COUNT];
         let mut load = [0.0; WHEEL_COUNT];
         for i in 0..WHEEL_COUNT {
-            let row = &self.rows[i];
             let (mut y, mut yd) = (0.0, 0.0);
-            for r in 0..DOF_COUNT {
-                y += row[r] * x[r];
-                yd += row[r] * x[DOF_COUNT + r];
+            for &(r, a) in &self.rows[i].0 {
+                y += a * x[r];
+                yd += a * x[DOF_COUNT + r];
             }
             delta[i] = self.static_deflection[i] + u[ROAD_DISPLACEMENT + i] - y;
             let rate = u[ROAD_VELOCITY + i] - yd;
@@ -426,11 +450,6 @@ impl Tyres {
     }
 }
 
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |s, (a, b)| s + a * b)
-}
-
 /// A running simulation with unilateral tyres: the API of [`crate::Simulator`].
 #[derive(Debug, Clone)]
 pub struct ContactSimulator {
@@ -446,6 +465,9 @@ pub struct ContactSimulator {
     substeps: (f64, usize),
     /// longest detection piece, s
     detection_length: f64,
+    /// the last sub-step length, s, with its finest level K and its coarsest detection level
+    /// (a logarithm and a loop each, kept)
+    dyadic: (f64, usize, usize),
     /// switches located so far
     switches: u64,
     /// time of the last switch located, s
@@ -497,6 +519,7 @@ impl ContactSimulator {
             current: 0,
             substeps: (f64::NAN, 1),
             detection_length: DETECTION_PHASE / omega_max.max(1e-300),
+            dyadic: (f64::NAN, 0, 0),
             switches: 0,
             last_switch: None,
             searches: 0,
@@ -667,10 +690,11 @@ impl ContactSimulator {
         u
     }
 
-    /// The exact state `pieces` finest units after position `from` (units of `dt / 2^K`) of
-    /// the sub-step starting at `ta`, from `x` there, under configuration `mask`.
+    /// The exact state at the end of the piece of `level` that starts `from` finest units
+    /// (of `dt / 2^K`) into the sub-step starting at `ta`, from `x` there, under configuration
+    /// `mask`, and the wheels there (one look-up of the configuration for both).
     #[allow(clippy::too_many_arguments)]
-    fn propagate(
+    fn piece(
         &mut self,
         mask: ContactMask,
         x: &State,
@@ -682,19 +706,23 @@ impl ContactSimulator {
         harmonics_a: &Harmonics,
         u0: &[f64; INPUT_COUNT],
         du: &[f64; INPUT_COUNT],
-    ) -> State {
+    ) -> (State, Wheels) {
         let tau = from as f64 * unit;
+        let len: u64 = 1 << (self.dyadic.1 - level);
         let u = self.inputs_at(mask, u0, du, tau);
+        let u_end = self.inputs_at(mask, u0, du, (from + len) as f64 * unit);
         let w = if from == 0 {
             *harmonics_a
         } else {
             self.harmonics_at(ta + tau)
         };
         let configuration = configuration(&mut self.configurations, &self.model.space, mask);
-        let d = configuration.level(&self.model.sources, dt, level);
         let mut next = *x;
-        d.step_fused_in_place(&mut next, &w, &u, du);
-        next
+        configuration
+            .level(&self.model.sources, dt, level)
+            .step_fused_in_place(&mut next, &w, &u, du);
+        let wheels = self.tyres.wheels(configuration, &next, &u_end, du);
+        (next, wheels)
     }
 
     fn wheels_at(
@@ -719,11 +747,15 @@ impl ContactSimulator {
         u0: &[f64; INPUT_COUNT],
         du: &[f64; INPUT_COUNT],
     ) {
-        let finest = finest_level(dt);
-        let mut coarsest = 0;
-        while coarsest < finest && dt / (1u64 << coarsest) as f64 > self.detection_length {
-            coarsest += 1;
+        if self.dyadic.0 != dt {
+            let finest = finest_level(dt);
+            let mut coarsest = 0;
+            while coarsest < finest && dt / (1u64 << coarsest) as f64 > self.detection_length {
+                coarsest += 1;
+            }
+            self.dyadic = (dt, finest, coarsest);
         }
+        let (_, finest, coarsest) = self.dyadic;
         let total: u64 = 1 << finest;
         let unit = dt / total as f64;
         let mut mask = self.mask;
@@ -747,8 +779,7 @@ impl ContactSimulator {
             };
             let level = aligned.max(coarsest);
             let len: u64 = 1 << (finest - level);
-            let xb = self.propagate(mask, &x, ta, dt, unit, pos, level, harmonics_a, u0, du);
-            let wb = self.wheels_at(mask, &xb, u0, du, (pos + len) as f64 * unit);
+            let (xb, wb) = self.piece(mask, &x, ta, dt, unit, pos, level, harmonics_a, u0, du);
             if located >= MAX_SWITCHES_PER_SUBSTEP
                 || !switch_inside(mask, &wa, &wb, len as f64 * unit)
             {
@@ -769,8 +800,8 @@ impl ContactSimulator {
             let (mut x_hi, mut w_hi) = (xb, wb);
             for l in level + 1..=finest {
                 let half: u64 = 1 << (finest - l);
-                let x_mid = self.propagate(mask, &x_lo, ta, dt, unit, lo, l, harmonics_a, u0, du);
-                let w_mid = self.wheels_at(mask, &x_mid, u0, du, (lo + half) as f64 * unit);
+                let (x_mid, w_mid) =
+                    self.piece(mask, &x_lo, ta, dt, unit, lo, l, harmonics_a, u0, du);
                 if switch_inside(mask, &w_lo, &w_mid, half as f64 * unit) {
                     (x_hi, w_hi) = (x_mid, w_mid);
                 } else {
