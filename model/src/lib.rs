@@ -13,6 +13,9 @@
 //! - [`lift_off`]: where the linear tyres would pull on the road.
 //! - [`simulation`]: the stepper with the built-in sources, shared by FMU, server and CLI.
 //! - [`stepper`]: the linear or the unilateral stepper, as `tyre_contact` asks.
+//! - [`transfer`]: transfer functions of any output to any input (road tracks, wheels,
+//!   forces, coupling ports).
+//! - [`seat`]: a linear seat and operator on the cab floor (one-way), its presets.
 //! - [`analysis`]: RMS, Welch PSD, peaks, ISO 2631-1 weighting.
 
 pub mod analysis;
@@ -22,9 +25,11 @@ pub mod lift_off;
 pub mod parameters;
 pub mod response;
 pub mod road;
+pub mod seat;
 pub mod simulation;
 pub mod state_space;
 pub mod stepper;
+pub mod transfer;
 pub mod vehicle;
 
 pub use parameters::{ParameterError, ParameterInfo, ParameterKind, Parameters, PARAMETER_TABLE};
