@@ -51,6 +51,8 @@ pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
     let runs: Vec<(&'static str, &RunResult)> = match result {
         ScenarioResult::Compare(c) => vec![("coupled", &c.coupled), ("road only", &c.road_only)],
         ScenarioResult::Run(r) => vec![("", r)],
+        // its plots are `crate::plot_frf`'s
+        ScenarioResult::FrequencyResponse(_) => return None,
     };
     let sides: Vec<Side> = runs
         .into_iter()
@@ -177,6 +179,7 @@ fn kind_name(kind: Kind) -> &'static str {
         Kind::RandomRoad => "random_road",
         Kind::BlockTest => "block_test",
         Kind::Compare => "compare",
+        Kind::FrequencyResponse => "frequency_response",
     }
 }
 
@@ -509,6 +512,7 @@ mod tests {
             time_series,
             lift_off: None,
             warnings: Vec::new(),
+            seat: None,
         }
     }
 

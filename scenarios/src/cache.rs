@@ -124,7 +124,7 @@ mod tests {
         let key = RoadProfileKey::of(&scenario.model_parameters()).unwrap();
         let without_timings = |r: crate::ScenarioResult| match r {
             crate::ScenarioResult::Run(r) => (r.channels, r.time_series),
-            crate::ScenarioResult::Compare(_) => unreachable!("a random_road run"),
+            _ => unreachable!("a random_road run"),
         };
         let first = without_timings(crate::run(&scenario, &mut |_| true).unwrap());
         assert!(is_cached(&key));

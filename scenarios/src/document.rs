@@ -32,6 +32,10 @@ pub enum Kind {
     /// The random road twice on the same profile: with the engine and motors as given
     /// (`coupled`) and with both off (`road_only`), and their ratio.
     Compare,
+    /// Transfer functions of the `outputs` to the inputs of `frequency_response` (magnitude,
+    /// phase, complex values) for the scenario's vehicle and speed; no simulation (the road,
+    /// the sources and the run's length do not apply).
+    FrequencyResponse,
 }
 
 /// How the response is found.
@@ -396,6 +400,14 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(range(max = MAX_EXPOSURE_H), extend("exclusiveMinimum" = 0))]
     pub exposure_h: Option<f64>,
+    /// `frequency_response` only (required there): the inputs and the frequencies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_response: Option<crate::frf::FrfRequest>,
+    /// A seat and operator on the cab floor (one-way, driven by `a_cab`): adds the channel
+    /// `a_seat` and the SEAT value (time method; in `frequency_response`, the output
+    /// `a_seat`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat: Option<crate::seat::SeatRequest>,
 }
 
 pub(crate) const MOTOR_PHASES: [&str; 6] = [

@@ -10,6 +10,8 @@
 //! - [`result`]: the typed results; [`series`]: time series as columns and CSV.
 //! - [`schema`]: the JSON Schemas derived from the same types.
 //! - [`limits`]: every limit and default, with its unit.
+//! - [`frf`]: the `frequency_response` kind (transfer functions); [`seat`]: the seat block
+//!   and the SEAT value.
 //! - [`cache`]: the bounded process-wide cache of random road profiles.
 //!
 //! Errors in a document are [`FieldError`]s naming the JSON path (`engine.force`,
@@ -18,11 +20,13 @@
 pub mod cache;
 pub mod document;
 pub mod error;
+pub mod frf;
 pub mod limits;
 pub mod request;
 pub mod result;
 mod run;
 pub mod schema;
+pub mod seat;
 pub mod series;
 mod validate;
 

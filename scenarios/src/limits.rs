@@ -56,6 +56,16 @@ pub const MAX_BATCH: usize = 100;
 pub const BLOCK_TEST_SERIES_RATE_HZ: f64 = 512.0;
 /// Longest daily exposure of the health assessment, h (a day).
 pub const MAX_EXPOSURE_H: f64 = 24.0;
+/// Most inputs of a `frequency_response` scenario.
+pub const MAX_FRF_INPUTS: usize = 8;
+/// Most frequencies of a `frequency_response` scenario (or `GET /v1/model/frf`): each is one
+/// 22 × 22 complex factorisation (some µs) and, per input and output, four numbers of the
+/// result; 10 000 × 8 inputs × 8 outputs is 2.6 M numbers, about 64 MB of JSON, at the
+/// result limit.
+pub const MAX_FRF_POINTS: usize = 10_000;
+/// Highest frequency of a `frequency_response`, Hz (the highest sample rate's Nyquist
+/// frequency: well beyond every mode and tone).
+pub const MAX_FRF_FREQUENCY_HZ: f64 = 5120.0;
 /// The ride band, Hz: where the body modes and the comfort weighting are; each channel
 /// reports its RMS and PSD maximum there (the paper's "maximum power" 0.85 against 0.6 is
 /// the maximum near 2 Hz, not a tone's).
@@ -119,6 +129,8 @@ pub const COST_WK_POINT_S: f64 = 10e-9;
 pub const COST_SPECTRAL_BIN_S: f64 = 0.3e-6;
 /// The spectral method, per bin and output, s (E, eight outputs against one: 0.055 µs).
 pub const COST_SPECTRAL_BIN_OUTPUT_S: f64 = 0.1e-6;
+/// One frequency of a `frequency_response`, per input, s (the factorisation and the solve).
+pub const COST_FRF_POINT_S: f64 = 20e-6;
 /// Serialising the result and storing it, per byte, s.
 pub const COST_RESULT_BYTE_S: f64 = 20e-9;
 /// Bytes of one number in a result's JSON, at most (`-1.2345678901234567e-308,`).
@@ -182,13 +194,23 @@ impl Scenario {
     }
 
     fn side_work(&self) -> Work {
-        let outputs = self.outputs.len() as f64;
+        if let Some(frf) = self
+            .frequency_response
+            .as_ref()
+            .filter(|_| self.kind == Kind::FrequencyResponse)
+        {
+            return frf_work(self, frf);
+        }
+        // the seat is one more acceleration channel
+        let seats = if self.seat.is_some() { 1.0 } else { 0.0 };
+        let outputs = self.outputs.len() as f64 + seats;
         let table = output_table();
         let accelerations = self
             .outputs
             .iter()
             .filter(|o| output_index(o).is_some_and(|i| table[i].unit == "m/s2"))
-            .count() as f64;
+            .count() as f64
+            + seats;
         let segment = self.segment_length();
         let grid_bins = (segment / 2 + 1) as f64;
         let df = self.sample_rate_hz / segment as f64;
@@ -230,6 +252,26 @@ impl Scenario {
             psd_bytes,
             series_bytes,
         }
+    }
+}
+
+/// A `frequency_response`'s work: `BUILD + FRF_POINT·points·inputs`, and a result of four
+/// numbers per point, input and output (plus the frequencies).
+fn frf_work(s: &Scenario, frf: &crate::frf::FrfRequest) -> Work {
+    let points = frf.points as f64;
+    let inputs = frf.inputs.len() as f64;
+    let outputs = s.outputs.len() as f64 + if s.seat.is_some() { 1.0 } else { 0.0 };
+    let analysis_s = COST_FRF_POINT_S * points * inputs;
+    let result_bytes = RESULT_FIXED_BYTES
+        + inputs * outputs * RESULT_CHANNEL_BYTES
+        + RESULT_NUMBER_BYTES * points * (1.0 + 4.0 * inputs * outputs);
+    Work {
+        cpu_s: COST_BUILD_S + analysis_s + COST_RESULT_BYTE_S * result_bytes,
+        stepping_s: 0.0,
+        analysis_s,
+        result_bytes,
+        psd_bytes: 0.0,
+        series_bytes: 0.0,
     }
 }
 

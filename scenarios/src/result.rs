@@ -13,12 +13,13 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The result of any scenario: one run, or a compare of two.
+/// The result of any scenario: one run, a compare of two, or transfer functions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum ScenarioResult {
     Compare(Box<CompareResult>),
     Run(Box<RunResult>),
+    FrequencyResponse(Box<crate::frf::FrfResult>),
 }
 
 /// The result of a `random_road` or `block_test` run (and each side of a `compare`).
@@ -49,6 +50,9 @@ pub struct RunResult {
     /// block passed inside the settle time, lift-off); absent when there is nothing to say.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+    /// With a `seat` block: the seat and its SEAT value (its channel is `channels.a_seat`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat: Option<crate::seat::SeatResult>,
 }
 
 /// Lift-off over the analysed time: a wheel is off the ground at a sample where its total
@@ -333,16 +337,19 @@ impl ScenarioResult {
         match self {
             ScenarioResult::Compare(c) => &c.scenario,
             ScenarioResult::Run(r) => &r.scenario,
+            ScenarioResult::FrequencyResponse(f) => &f.scenario,
         }
     }
 
-    /// The runs: one, or a compare's two sides with their names.
+    /// The runs: one, or a compare's two sides with their names (none for a
+    /// `frequency_response`).
     pub fn sides(&self) -> Vec<(&'static str, &RunResult)> {
         match self {
             ScenarioResult::Compare(c) => {
                 vec![("coupled", &c.coupled), ("road_only", &c.road_only)]
             }
             ScenarioResult::Run(r) => vec![("", r)],
+            ScenarioResult::FrequencyResponse(_) => Vec::new(),
         }
     }
 }

@@ -18,7 +18,7 @@ fn run_one(d: Value) -> RunResult {
     let s = Scenario::from_value(&d).unwrap_or_else(|e| panic!("{d}: {e}"));
     match run(&s, &mut |_| true).unwrap() {
         ScenarioResult::Run(r) => *r,
-        ScenarioResult::Compare(_) => panic!("a single run"),
+        _ => panic!("a single run"),
     }
 }
 

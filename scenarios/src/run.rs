@@ -27,6 +27,7 @@ use crate::document::{Kind, Method, Scenario, TyreContact};
 use crate::error::{failed, RunError};
 use crate::limits::{PEAK_COUNT, RIDE_BAND_HZ};
 use crate::result::*;
+use crate::seat::{seat_result, SeatResult, FLOOR_CHANNEL, SEAT_CHANNEL};
 use crate::series::time_series;
 use agrivib_model::analysis::{
     assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks,
@@ -52,6 +53,9 @@ pub fn run(
     s: &Scenario,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<ScenarioResult, RunError> {
+    if s.kind == Kind::FrequencyResponse {
+        return crate::frf::run_frf(s, progress);
+    }
     if s.kind != Kind::Compare {
         return Ok(ScenarioResult::Run(Box::new(run_one(s, progress)?)));
     }
@@ -154,18 +158,22 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         .iter()
         .map(|o| output_index(o).ok_or_else(|| failed(format!("unknown output {o}"))))
         .collect::<Result<_, _>>()?;
-    let (channel_results, natural, series, mut timings, lift_off) = match s.method {
+    let (channel_results, natural, series, mut timings, lift_off, seat) = match s.method {
         Method::Time => {
             let model = Arc::new(Model::with_road_profile(&p, road_profile).map_err(failed)?);
             let natural = natural_frequencies(&model.space.vehicle);
             let build_s = started.elapsed().as_secs_f64();
             let t = Instant::now();
             let static_loads = model.space.vehicle.static_loads;
+            // The seat stands on the cab floor: its history is simulated even when it is not
+            // an output (after the outputs' columns).
+            let mut simulated = channels.clone();
+            let floor = s.seat.as_ref().map(|_| floor_column(&mut simulated));
             let (histories, tally) = agrivib_model::simulation::run_observed(
                 model,
                 s.duration_s,
                 s.sample_rate_hz,
-                &channels,
+                &simulated,
                 Some(s.settle_samples()),
                 |f| progress(SIMULATE_SHARE * f),
             )
@@ -174,25 +182,36 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
             let lift_off = tally.map(|t| lift_off(s, &t, &static_loads));
             let simulate_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let skip = s.settle_samples();
-            let records: Vec<&[f64]> = histories.values.iter().map(|h| &h[skip..]).collect();
-            let table = output_table();
-            let units: Vec<&str> = channels.iter().map(|&c| table[c].unit).collect();
-            let analysed = analyse_records(s, &records, &units, &mut |f| {
-                progress(SIMULATE_SHARE + (1.0 - SIMULATE_SHARE) * f)
-            })?;
-            let results = s.outputs.iter().cloned().zip(analysed).collect();
-            let series = s
-                .time_series
+            let mut values = histories.values;
+            let seat_history = s
+                .seat
                 .as_ref()
-                .map(|request| time_series(s, request, &histories.values));
+                .zip(floor)
+                .map(|(seat, k)| seat.seat().seat_acceleration(&values[k], s.sample_rate_hz));
+            let (results, seat) = analyse_time(
+                s,
+                &channels,
+                &values,
+                seat_history.as_deref(),
+                floor,
+                progress,
+            )?;
+            let series = s.time_series.as_ref().map(|request| {
+                let mut names: Vec<&str> = s.outputs.iter().map(String::as_str).collect();
+                values.truncate(channels.len());
+                if let Some(h) = seat_history {
+                    names.push(SEAT_CHANNEL);
+                    values.push(h);
+                }
+                time_series(s, request, &names, &values)
+            });
             let timings = Timings {
                 build_s,
                 simulate_s,
                 analyse_s: t.elapsed().as_secs_f64(),
                 total_s: 0.0,
             };
-            (results, natural, series, timings, lift_off)
+            (results, natural, series, timings, lift_off, seat)
         }
         Method::Spectral => {
             let space = StateSpace::new(&p).map_err(failed)?;
@@ -206,7 +225,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
                 analyse_s: t.elapsed().as_secs_f64(),
                 total_s: 0.0,
             };
-            (results, natural, None, timings, None)
+            (results, natural, None, timings, None, None)
         }
     };
     timings.total_s = started.elapsed().as_secs_f64();
@@ -234,7 +253,68 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
         time_series: series,
         lift_off,
         warnings,
+        seat,
     })
+}
+
+/// The column of the cab floor's acceleration among the simulated channels, added after the
+/// outputs when it is not one of them.
+fn floor_column(simulated: &mut Vec<usize>) -> usize {
+    let cab = output_index(FLOOR_CHANNEL).expect("the cab's acceleration is an output");
+    simulated.iter().position(|&c| c == cab).unwrap_or_else(|| {
+        simulated.push(cab);
+        simulated.len() - 1
+    })
+}
+
+/// The time method's analysis of the outputs' histories (the first `channels.len()` of
+/// `values`, from rest) after the settle time, and with a seat, of its history and the
+/// floor's (column `floor` of `values`): the channels (with `a_seat`) and the seat's result.
+fn analyse_time(
+    s: &Scenario,
+    channels: &[usize],
+    values: &[Vec<f64>],
+    seat_history: Option<&[f64]>,
+    floor: Option<usize>,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<(BTreeMap<String, ChannelResult>, Option<SeatResult>), RunError> {
+    let skip = s.settle_samples();
+    let table = output_table();
+    let mut records: Vec<&[f64]> = values[..channels.len()]
+        .iter()
+        .map(|h| &h[skip..])
+        .collect();
+    let mut units: Vec<&str> = channels.iter().map(|&c| table[c].unit).collect();
+    if let Some(h) = seat_history {
+        records.push(&h[skip..]);
+        units.push("m/s2");
+    }
+    // the floor when it is no output: analysed for its weighted r.m.s., not reported
+    let floor_extra = floor.filter(|&k| k >= channels.len());
+    if let Some(k) = floor_extra {
+        records.push(&values[k][skip..]);
+        units.push("m/s2");
+    }
+    let mut analysed = analyse_records(s, &records, &units, &mut |f| {
+        progress(SIMULATE_SHARE + (1.0 - SIMULATE_SHARE) * f)
+    })?;
+    let floor_result = floor_extra.and_then(|_| analysed.pop());
+    let seat_channel = seat_history.and_then(|_| analysed.pop());
+    let mut results: BTreeMap<String, ChannelResult> =
+        s.outputs.iter().cloned().zip(analysed).collect();
+    let seat = match (s.seat.as_ref(), seat_channel) {
+        (Some(request), Some(channel)) => {
+            let floor = floor_result
+                .as_ref()
+                .or_else(|| results.get(FLOOR_CHANNEL))
+                .ok_or_else(|| failed("the seat's floor was not analysed"))?;
+            let seat = seat_result(&request.seat(), floor, &channel);
+            results.insert(SEAT_CHANNEL.to_string(), channel);
+            Some(seat)
+        }
+        _ => None,
+    };
+    Ok((results, seat))
 }
 
 /// The axles by name and wheel number (1 … 6, the left wheel of each).

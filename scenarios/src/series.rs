@@ -5,11 +5,12 @@ use crate::document::{Scenario, SeriesFilter, SeriesFormat, TimeSeriesRequest};
 use crate::result::{CompareResult, DecimationFilter, RunResult, ScenarioResult, TimeSeries};
 use agrivib_model::analysis::decimate::{Decimator, PASSBAND_FRACTION, STOPBAND_ATTENUATION_DB};
 
-/// The decimated histories: every k-th sample from t = 0, through the anti-aliasing filter
-/// when k > 1 and the request does not turn it off.
+/// The decimated histories `values` of the channels `names`: every k-th sample from t = 0,
+/// through the anti-aliasing filter when k > 1 and the request does not turn it off.
 pub(crate) fn time_series(
     s: &Scenario,
     request: &TimeSeriesRequest,
+    names: &[&str],
     values: &[Vec<f64>],
 ) -> TimeSeries {
     let k = s.decimation(request);
@@ -39,13 +40,10 @@ pub(crate) fn time_series(
     let samples = decimated.first().map_or(0, Vec::len);
     let (channels, csv) = match request.format {
         SeriesFormat::Json => (
-            Some(s.outputs.iter().cloned().zip(decimated).collect()),
+            Some(names.iter().map(|n| n.to_string()).zip(decimated).collect()),
             None,
         ),
-        SeriesFormat::Csv => {
-            let names: Vec<&str> = s.outputs.iter().map(String::as_str).collect();
-            (None, Some(csv_text(rate_hz, &names, &decimated)))
-        }
+        SeriesFormat::Csv => (None, Some(csv_text(rate_hz, names, &decimated))),
     };
     TimeSeries {
         format: request.format,
@@ -149,6 +147,7 @@ pub fn time_series_csv(result: &ScenarioResult) -> Option<String> {
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
             Some(csv_text(series.rate_hz, &names, &values))
         }
+        ScenarioResult::FrequencyResponse(_) => None,
     }
 }
 
@@ -174,6 +173,8 @@ pub fn channel_extract(result: &ScenarioResult, channel: &str) -> Option<Scenari
             road_only: run_extract(&c.road_only, channel)?,
         })),
         ScenarioResult::Run(r) => ScenarioResult::Run(Box::new(run_extract(r, channel)?)),
+        // its plot reads the whole result (`agrivib_report::plot_frf`)
+        ScenarioResult::FrequencyResponse(_) => return None,
     })
 }
 
@@ -209,5 +210,7 @@ fn run_extract(run: &RunResult, channel: &str) -> Option<RunResult> {
         // The plot shades where a wheel is off the ground.
         lift_off: run.lift_off.clone(),
         warnings: run.warnings.clone(),
+        // the SEAT value is a statistic of the seat's channel and the floor's
+        seat: run.seat.clone(),
     })
 }

@@ -39,7 +39,7 @@ fn run_quietly(s: &Scenario) -> ScenarioResult {
 fn single(r: ScenarioResult) -> RunResult {
     match r {
         ScenarioResult::Run(r) => *r,
-        ScenarioResult::Compare(_) => panic!("a single run"),
+        _ => panic!("a single run"),
     }
 }
 

@@ -159,11 +159,33 @@ impl Scenario {
                 format!("> 0 and <= {MAX_EXPOSURE_H} h (a daily exposure)"),
             )?;
         }
+        self.check_frequency_response()?;
+        if let Some(seat) = &self.seat {
+            seat.check()?;
+        }
         self.check_sources()?;
         self.check_blocks()?;
         self.check_parameters()?;
         self.check_outputs()?;
         self.check_psd_and_series()
+    }
+
+    /// The `frequency_response` request: required for that kind, refused for the others.
+    fn check_frequency_response(&self) -> Result<(), FieldError> {
+        match (&self.frequency_response, self.kind == Kind::FrequencyResponse) {
+            (Some(frf), true) => frf.check("frequency_response"),
+            (None, true) => Err(FieldError::new(
+                "frequency_response",
+                serde_json::Value::Null,
+                "required for kind frequency_response: {\"inputs\": [\"road_left\", …], \"f_min_hz\", \"f_max_hz\", \"points\"}",
+            )),
+            (Some(frf), false) => Err(FieldError::new(
+                "frequency_response",
+                json!(frf),
+                "only for kind frequency_response",
+            )),
+            (None, false) => Ok(()),
+        }
     }
 
     fn check_sources(&self) -> Result<(), FieldError> {
@@ -338,6 +360,9 @@ impl Scenario {
                 filter: None,
             });
         }
+        if let Some(seat) = &mut self.seat {
+            seat.fill_defaults();
+        }
         if let Some(ts) = &mut self.time_series {
             ts.rate_hz.get_or_insert(self.sample_rate_hz);
             ts.filter.get_or_insert(SeriesFilter::Kaiser);
@@ -390,6 +415,29 @@ impl Scenario {
                 "engine.on",
                 false,
                 "compare runs with the engine and motors and without: turn one of them on",
+            ));
+        }
+        if self.kind == Kind::FrequencyResponse {
+            if self.method == Method::Spectral {
+                return Err(FieldError::new(
+                    "method",
+                    "spectral",
+                    "a frequency_response is computed from the transfer functions directly: leave method out",
+                ));
+            }
+            if self.time_series.is_some() {
+                return Err(FieldError::new(
+                    "time_series",
+                    json!(self.time_series),
+                    "a frequency_response has no time history",
+                ));
+            }
+        }
+        if self.method == Method::Spectral && self.seat.is_some() {
+            return Err(FieldError::new(
+                "seat",
+                json!(self.seat),
+                "the seat is driven by the cab floor's time history: use method \"time\"",
             ));
         }
         if self.method == Method::Spectral && self.time_series.is_some() {
@@ -550,6 +598,10 @@ impl Scenario {
         }
         if work.result_bytes > MAX_RESULT_BYTES {
             let (field, value) = match &self.time_series {
+                _ if self.kind == Kind::FrequencyResponse => (
+                    "frequency_response.points",
+                    json!(self.frequency_response.as_ref().map(|f| f.points)),
+                ),
                 Some(ts) if work.series_bytes >= work.psd_bytes => {
                     ("time_series.rate_hz", json!(self.series_rate_hz(ts)))
                 }

@@ -30,6 +30,7 @@ fn channels(result: &ScenarioResult) -> Vec<(String, &ChannelResult)> {
             ("coupled", &c.coupled.channels),
             ("road_only", &c.road_only.channels),
         ],
+        ScenarioResult::FrequencyResponse(_) => Vec::new(),
     };
     sides
         .into_iter()

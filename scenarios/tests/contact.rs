@@ -17,7 +17,7 @@ fn doc(extra: Value) -> Value {
 fn single(s: &Scenario) -> RunResult {
     match run(s, &mut |_| true).unwrap() {
         ScenarioResult::Run(r) => *r,
-        ScenarioResult::Compare(_) => panic!("a single run"),
+        _ => panic!("a single run"),
     }
 }
 

@@ -137,7 +137,7 @@ fn bench_jobs() {
     });
     let timings = match &result {
         ScenarioResult::Run(r) => r.timings.clone(),
-        ScenarioResult::Compare(_) => unreachable!(),
+        _ => unreachable!("a single run"),
     };
     println!("engine: stages of the 60 s job ({samples} samples, 4 channels), each alone, beside its floor:");
     println!("  stage       time      floor                                       ratio");
@@ -348,7 +348,7 @@ fn bench_contact() {
             ScenarioResult::Run(r) => r
                 .lift_off
                 .map_or(0.0, |l| l.wheels.iter().fold(0.0f64, |m, w| m.max(w.share))),
-            ScenarioResult::Compare(_) => f64::NAN,
+            _ => f64::NAN,
         };
         let (tl, tu) = (job_s(&linear, 3), job_s(&unilateral, 3));
         println!(

@@ -67,8 +67,8 @@ pub(super) fn run(name: &str, s: &Scenario) -> Result<ScenarioResult, ReportErro
 pub(super) fn run_one(name: &str, s: &Scenario) -> Result<RunResult, ReportError> {
     match run(name, s)? {
         ScenarioResult::Run(r) => Ok(*r),
-        ScenarioResult::Compare(_) => Err(ReportError::missing(format!(
-            "preset {name}: a compare result where one run was expected"
+        _ => Err(ReportError::missing(format!(
+            "preset {name}: another kind of result where one run was expected"
         ))),
     }
 }
@@ -77,8 +77,8 @@ pub(super) fn run_one(name: &str, s: &Scenario) -> Result<RunResult, ReportError
 pub(super) fn run_compare(name: &str, s: &Scenario) -> Result<CompareResult, ReportError> {
     match run(name, s)? {
         ScenarioResult::Compare(c) => Ok(*c),
-        ScenarioResult::Run(_) => Err(ReportError::missing(format!(
-            "preset {name}: one run where a compare result was expected"
+        _ => Err(ReportError::missing(format!(
+            "preset {name}: another kind of result where a compare result was expected"
         ))),
     }
 }
