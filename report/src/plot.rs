@@ -46,13 +46,14 @@ struct Side<'a> {
 }
 
 /// SVG of a channel of a result: time history (if the result has it, or a note saying so),
-/// PSD linear and PSD log-log. `None` when the result has no such channel.
+/// PSD linear and PSD log-log (a `frequency_response` result: the output's transfer
+/// functions, [`crate::plot_frf`]). `None` when the result has no such channel.
 pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
     let runs: Vec<(&'static str, &RunResult)> = match result {
         ScenarioResult::Compare(c) => vec![("coupled", &c.coupled), ("road only", &c.road_only)],
         ScenarioResult::Run(r) => vec![("", r)],
-        // its plots are `crate::plot_frf`'s
-        ScenarioResult::FrequencyResponse(_) => return None,
+        // an output's transfer functions: magnitude and phase
+        ScenarioResult::FrequencyResponse(f) => return crate::plot_frf::frf_svg(f, channel),
     };
     let sides: Vec<Side> = runs
         .into_iter()

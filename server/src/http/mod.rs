@@ -6,6 +6,7 @@
 //! - [`documents`]: the answers as types (status, lists, batches, health, model);
 //! - [`jobs`]: submit, list, follow, cancel, results, plots, CSV;
 //! - [`catalog`]: presets, model, schemas, OpenAPI, health;
+//! - [`frf`]: the model's transfer functions, answered at once;
 //! - [`openapi`]: the OpenAPI 3.1 document, from the same types and [`limits`];
 //! - [`conn`]: the accept loop, connection limit and timeouts, and the request heads read
 //!   (and refused as problem+json) before hyper sees them.
@@ -19,6 +20,7 @@ pub mod body;
 pub mod catalog;
 pub mod conn;
 pub mod documents;
+pub mod frf;
 pub mod jobs;
 pub mod limits;
 pub mod openapi;
@@ -65,6 +67,7 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/v1/openapi.json", get(catalog::openapi))
         .route("/v1/schemas/{file}", get(catalog::schema_file))
         .route("/v1/model", get(catalog::model))
+        .route("/v1/model/frf", get(frf::model_frf))
         .route("/v1/scenarios", get(catalog::presets))
         .route("/v1/scenarios/{name}", get(catalog::preset))
         .route("/v1/jobs", get(jobs::list_jobs).post(jobs::submit_job))

@@ -189,6 +189,47 @@ fn paths(c: &mut Components) -> Map<String, Value> {
             r,
         ),
     );
+    let mut r = ok(
+        "the transfer functions (a frequency_response result)",
+        c.schema::<agrivib_scenarios::frf::FrfResult>(),
+    );
+    r["400"] = problem(
+        c,
+        "a query parameter is unknown or out of range (named, with its value)",
+    );
+    let names = |list: Vec<String>| list.join(", ");
+    let inputs = names(
+        agrivib_model::transfer::transfer_input_table()
+            .into_iter()
+            .map(|i| i.name)
+            .collect(),
+    );
+    let frf_parameters = vec![
+        json!({"name": "input", "in": "query", "required": true, "schema": {"type": "string"},
+               "description": format!("input names, comma-separated (at most {}): {inputs}", agrivib_scenarios::limits::MAX_FRF_INPUTS)}),
+        json!({"name": "output", "in": "query", "required": true, "schema": {"type": "string"},
+               "description": "output names of the model's table, comma-separated (at most 8); `a_seat` with `seat`"}),
+        json!({"name": "f_min", "in": "query", "schema": {"type": "number", "exclusiveMinimum": 0, "default": agrivib_scenarios::frf::DEFAULT_FRF_F_MIN_HZ}, "description": "Hz"}),
+        json!({"name": "f_max", "in": "query", "schema": {"type": "number", "maximum": agrivib_scenarios::limits::MAX_FRF_FREQUENCY_HZ, "default": agrivib_scenarios::frf::DEFAULT_FRF_F_MAX_HZ}, "description": "Hz, above f_min"}),
+        json!({"name": "points", "in": "query", "schema": {"type": "integer", "minimum": 2, "maximum": agrivib_scenarios::limits::MAX_FRF_POINTS, "default": agrivib_scenarios::frf::DEFAULT_FRF_POINTS}}),
+        json!({"name": "spacing", "in": "query", "schema": {"type": "string", "enum": ["log", "linear"], "default": "log"}}),
+        json!({"name": "speed_kmh", "in": "query", "schema": {"type": "number"}, "description": "vehicle speed, km/h (the road inputs' axle delays)"}),
+        json!({"name": "seat", "in": "query", "schema": {"type": "string", "enum": ["mechanical_suspension", "air_suspension", "cushion_only"]}, "description": "a seat preset on the cab floor: adds the output a_seat"}),
+    ];
+    debug_assert_eq!(frf_parameters.len(), super::frf::FRF_QUERY_PARAMETERS.len());
+    add(
+        "/v1/model/frf",
+        "get",
+        operation(
+            c,
+            "get_model_frf",
+            "transfer functions (magnitude, phase, complex values) of outputs to inputs; any \
+             other query parameter is a model parameter by name (SI units)",
+            frf_parameters,
+            None,
+            r,
+        ),
+    );
     let r = ok(
         "their names, descriptions and links",
         c.schema::<PresetList>(),
