@@ -79,7 +79,11 @@ pub fn frf_svg(result: &FrfResult, output: &str) -> Option<String> {
         if (f_lo..=f_hi).contains(&f_n) {
             magnitude = magnitude.mark(Mark::Vertical {
                 x: f_n,
-                label: if k == 0 { "natural frequencies".into() } else { String::new() },
+                label: if k == 0 {
+                    "natural frequencies".into()
+                } else {
+                    String::new()
+                },
             });
         }
     }

@@ -49,7 +49,10 @@ fn a_frequency_response_is_the_models_transfer_functions() {
     // 3 inputs × (2 outputs + a_seat)
     assert_eq!(r.transfer_functions.len(), 9);
     let space = StateSpace::new(&s.model_parameters()).unwrap();
-    let rows = [output_index("a_cab").unwrap(), output_index("F_tyre_3").unwrap()];
+    let rows = [
+        output_index("a_cab").unwrap(),
+        output_index("F_tyre_3").unwrap(),
+    ];
     let inputs: Vec<TransferInput> = ["road_left", "F_cab", "road_wheel_5"]
         .iter()
         .map(|n| TransferInput::parse(n).unwrap())
@@ -76,22 +79,50 @@ fn a_frequency_response_is_the_models_transfer_functions() {
 
 #[test]
 fn frequency_response_refusals_name_the_field() {
-    let frf = |request: Value| {
-        json!({"kind": "frequency_response", "frequency_response": request})
-    };
+    let frf = |request: Value| json!({"kind": "frequency_response", "frequency_response": request});
     for (doc, field) in [
         (json!({"kind": "frequency_response"}), "frequency_response"),
-        (json!({"kind": "random_road", "frequency_response": {"inputs": ["road_left"]}}), "frequency_response"),
+        (
+            json!({"kind": "random_road", "frequency_response": {"inputs": ["road_left"]}}),
+            "frequency_response",
+        ),
         (frf(json!({"inputs": []})), "frequency_response.inputs"),
-        (frf(json!({"inputs": ["road_up"]})), "frequency_response.inputs[0]"),
-        (frf(json!({"inputs": ["F_cab", "F_cab"]})), "frequency_response.inputs[1]"),
-        (frf(json!({"inputs": ["F_cab"], "f_min_hz": -1})), "frequency_response.f_min_hz"),
-        (frf(json!({"inputs": ["F_cab"], "f_min_hz": 3, "f_max_hz": 3})), "frequency_response.f_max_hz"),
-        (frf(json!({"inputs": ["F_cab"], "f_max_hz": 1e6})), "frequency_response.f_max_hz"),
-        (frf(json!({"inputs": ["F_cab"], "points": 1})), "frequency_response.points"),
-        (frf(json!({"inputs": ["F_cab"], "points": 10_001})), "frequency_response.points"),
-        (frf(json!({"inputs": ["F_cab"], "spacing": "octave"})), "frequency_response.spacing"),
-        (frf(json!({"inputs": ["F_cab"], "extra": 1})), "frequency_response.extra"),
+        (
+            frf(json!({"inputs": ["road_up"]})),
+            "frequency_response.inputs[0]",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab", "F_cab"]})),
+            "frequency_response.inputs[1]",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "f_min_hz": -1})),
+            "frequency_response.f_min_hz",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "f_min_hz": 3, "f_max_hz": 3})),
+            "frequency_response.f_max_hz",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "f_max_hz": 1e6})),
+            "frequency_response.f_max_hz",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "points": 1})),
+            "frequency_response.points",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "points": 10_001})),
+            "frequency_response.points",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "spacing": "octave"})),
+            "frequency_response.spacing",
+        ),
+        (
+            frf(json!({"inputs": ["F_cab"], "extra": 1})),
+            "frequency_response.extra",
+        ),
     ] {
         assert_eq!(refused(doc.clone()).0, field, "{doc}");
     }
@@ -124,7 +155,10 @@ fn the_seat_channel_is_the_seat_filter_of_the_cab_floor_and_its_seat_value() {
     assert_eq!(seat.floor_weighted_rms, floor.weighted_rms.unwrap());
     assert_eq!(seat.seat_weighted_rms, top.weighted_rms.unwrap());
     let value = seat.seat_value_percent.unwrap();
-    assert_eq!(value, 100.0 * top.weighted_rms.unwrap() / floor.weighted_rms.unwrap());
+    assert_eq!(
+        value,
+        100.0 * top.weighted_rms.unwrap() / floor.weighted_rms.unwrap()
+    );
     // a suspension seat at 1.8 Hz isolates a tractor's floor: its SEAT value is below 100 %
     assert!(value > 10.0 && value < 100.0, "SEAT {value} %");
     assert!(top.iso2631.is_some());
@@ -144,12 +178,27 @@ fn the_seat_channel_is_the_seat_filter_of_the_cab_floor_and_its_seat_value() {
 
     // Refusals name the field and the value.
     for (seat, field) in [
-        (json!({"mass_kg": 80, "stiffness_n_per_m": 1e4}), "seat.damping_n_s_per_m"),
-        (json!({"preset": "mechanical_suspension", "mass_kg": 0}), "seat.mass_kg"),
-        (json!({"preset": "mechanical_suspension", "mass_kg": 5000}), "seat.mass_kg"),
-        (json!({"preset": "air_suspension", "stiffness_n_per_m": -1}), "seat.stiffness_n_per_m"),
+        (
+            json!({"mass_kg": 80, "stiffness_n_per_m": 1e4}),
+            "seat.damping_n_s_per_m",
+        ),
+        (
+            json!({"preset": "mechanical_suspension", "mass_kg": 0}),
+            "seat.mass_kg",
+        ),
+        (
+            json!({"preset": "mechanical_suspension", "mass_kg": 5000}),
+            "seat.mass_kg",
+        ),
+        (
+            json!({"preset": "air_suspension", "stiffness_n_per_m": -1}),
+            "seat.stiffness_n_per_m",
+        ),
         (json!({"preset": "sofa"}), "seat.preset"),
-        (json!({"preset": "air_suspension", "height": 1}), "seat.height"),
+        (
+            json!({"preset": "air_suspension", "height": 1}),
+            "seat.height",
+        ),
     ] {
         let (got, _) = refused(json!({"kind": "random_road", "seat": seat}));
         assert_eq!(got, field, "{seat}");

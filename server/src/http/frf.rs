@@ -21,7 +21,14 @@ use serde_json::{json, Map, Value};
 
 /// The query parameters that are not model parameters.
 pub const FRF_QUERY_PARAMETERS: [&str; 8] = [
-    "input", "output", "f_min", "f_max", "points", "spacing", "speed_kmh", "seat",
+    "input",
+    "output",
+    "f_min",
+    "f_max",
+    "points",
+    "spacing",
+    "speed_kmh",
+    "seat",
 ];
 
 /// `GET /v1/model/frf`

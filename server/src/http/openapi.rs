@@ -208,7 +208,7 @@ fn paths(c: &mut Components) -> Map<String, Value> {
         json!({"name": "input", "in": "query", "required": true, "schema": {"type": "string"},
                "description": format!("input names, comma-separated (at most {}): {inputs}", agrivib_scenarios::limits::MAX_FRF_INPUTS)}),
         json!({"name": "output", "in": "query", "required": true, "schema": {"type": "string"},
-               "description": "output names of the model's table, comma-separated (at most 8); `a_seat` with `seat`"}),
+               "description": "output names of the model's table, comma-separated (at most 8); with `seat`, `a_seat` is added"}),
         json!({"name": "f_min", "in": "query", "schema": {"type": "number", "exclusiveMinimum": 0, "default": agrivib_scenarios::frf::DEFAULT_FRF_F_MIN_HZ}, "description": "Hz"}),
         json!({"name": "f_max", "in": "query", "schema": {"type": "number", "maximum": agrivib_scenarios::limits::MAX_FRF_FREQUENCY_HZ, "default": agrivib_scenarios::frf::DEFAULT_FRF_F_MAX_HZ}, "description": "Hz, above f_min"}),
         json!({"name": "points", "in": "query", "schema": {"type": "integer", "minimum": 2, "maximum": agrivib_scenarios::limits::MAX_FRF_POINTS, "default": agrivib_scenarios::frf::DEFAULT_FRF_POINTS}}),
