@@ -79,9 +79,16 @@ def input_vector(model: ref.ReferenceModel, name: str, f: float) -> np.ndarray:
     return u
 
 
-INPUTS = ["road_left", "road_right", "road_wheel_4", "F_engine", "F_motor_2", "F_cab", "F_hitch",
-          "v_road_6"]
-OUTPUTS = ["a_cab", "z_a", "F_tyre_1", "theta_1_ddot", "a_hitch", "z_cab", "d_susp_2", "a_rear_frame"]
+# Two groups, so that no pair is zero by the structure (then both sides would be rounding and
+# a relative check meaningless): inputs on the centre line move no roll, so they go with the
+# bounce and pitch outputs; the one-sided inputs (front wheels, one track) with the front
+# frame's roll too.
+GROUPS = [
+    (["F_engine", "F_cab", "F_hitch"],
+     ["a_cab", "z_a", "F_tyre_1", "a_hitch", "z_cab", "d_susp_2", "a_rear_frame"]),
+    (["road_left", "road_right", "road_wheel_1", "F_motor_2", "v_road_2"],
+     ["a_cab", "z_a", "F_tyre_1", "theta_1_ddot", "a_hitch", "z_cab", "d_susp_2", "a_rear_frame"]),
+]
 
 
 def check_against_reference(result: dict, model: ref.ReferenceModel):
@@ -110,21 +117,24 @@ def frf_query(inputs, outputs, **extra) -> str:
 def test_transfer_functions_at_the_modes_match_numpy(agrivib_server):
     model = ref.ReferenceModel()
     for f_n in model.natural_frequencies():
-        # a narrow grid around each mode: f_n itself and just above
-        result = get(agrivib_server, frf_query(INPUTS, OUTPUTS, f_min=f_n, f_max=1.01 * f_n,
-                                                points=3, spacing="linear"))
-        assert result["frequency_hz"][0] == f_n
-        check_against_reference(result, model)
+        for inputs, outputs in GROUPS:
+            # a narrow grid around each mode: f_n itself and just above
+            result = get(agrivib_server, frf_query(inputs, outputs, f_min=f_n, f_max=1.01 * f_n,
+                                                    points=3, spacing="linear"))
+            assert result["frequency_hz"][0] == f_n
+            check_against_reference(result, model)
 
 
 def test_transfer_functions_across_the_band_with_overrides_match_numpy(agrivib_server):
-    overrides = {"K1": 250e3, "C3": 9e3, "L6": 1.2}
+    overrides = {"K1": 250e3, "C9": 9e3, "L6": 1.3}
     model = ref.ReferenceModel({**overrides, "speed": 18 / 3.6})
-    result = get(agrivib_server, frf_query(INPUTS, OUTPUTS, f_min=0.2, f_max=60, points=120,
-                                            speed_kmh=18, **overrides))
-    assert result["scenario"]["parameters"] == overrides
-    assert np.allclose(result["natural_frequencies_hz"], model.natural_frequencies(), rtol=1e-9)
-    check_against_reference(result, model)
+    for inputs, outputs in GROUPS:
+        result = get(agrivib_server, frf_query(inputs, outputs, f_min=0.2, f_max=60, points=120,
+                                                speed_kmh=18, **overrides))
+        assert result["scenario"]["parameters"] == overrides
+        assert np.allclose(result["natural_frequencies_hz"], model.natural_frequencies(),
+                           rtol=1e-9)
+        check_against_reference(result, model)
 
 
 def wk_weighted_rms(x: np.ndarray, fs: float) -> float:
