@@ -215,6 +215,7 @@ mod tests {
             TransferInput::RoadWheel(5),
         ];
         let h = transfer_functions(&ss, &inputs, &rows, &f);
+        #[allow(clippy::needless_range_loop)] // r indexes six inputs' rows at once
         for r in 0..rows.len() {
             for (k, &fk) in f.iter().enumerate() {
                 let delayed: Complex64 = [(3, 1), (4, 3), (5, 5)]
