@@ -46,11 +46,14 @@ struct Side<'a> {
 }
 
 /// SVG of a channel of a result: time history (if the result has it, or a note saying so),
-/// PSD linear and PSD log-log. `None` when the result has no such channel.
+/// PSD linear and PSD log-log (a `frequency_response` result: the output's transfer
+/// functions, [`crate::plot_frf`]). `None` when the result has no such channel.
 pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
     let runs: Vec<(&'static str, &RunResult)> = match result {
         ScenarioResult::Compare(c) => vec![("coupled", &c.coupled), ("road only", &c.road_only)],
         ScenarioResult::Run(r) => vec![("", r)],
+        // an output's transfer functions: magnitude and phase
+        ScenarioResult::FrequencyResponse(f) => return crate::plot_frf::frf_svg(f, channel),
     };
     let sides: Vec<Side> = runs
         .into_iter()
@@ -177,6 +180,7 @@ fn kind_name(kind: Kind) -> &'static str {
         Kind::RandomRoad => "random_road",
         Kind::BlockTest => "block_test",
         Kind::Compare => "compare",
+        Kind::FrequencyResponse => "frequency_response",
     }
 }
 
@@ -509,6 +513,7 @@ mod tests {
             time_series,
             lift_off: None,
             warnings: Vec::new(),
+            seat: None,
         }
     }
 
