@@ -336,6 +336,12 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(length(max = MAX_DESCRIPTION_CHARS))]
     pub description: Option<String>,
+    /// The values a batch set in this job, by the path it set (`speed_kmh`, `parameters.K1`,
+    /// and `variant` for a named variant); a label that changes nothing in the run. Filled
+    /// in by a sweep or a set of variants (`POST /v1/batches`); absent for a single job.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    #[schemars(extend("maxProperties" = MAX_SWEPT_FIELDS))]
+    pub swept: BTreeMap<String, serde_json::Value>,
     #[serde(default)]
     pub method: Method,
     /// `linear` (the paper's, default) or `unilateral` (a tyre never pulls on the road; time

@@ -6,6 +6,9 @@
 //! - [`document`]: [`Scenario`] and its parts, [`Scenario::validate`].
 //! - [`request`]: [`ScenarioRequest`] (a scenario, or a preset with a merge patch),
 //!   [`BatchRequest`] (a list, or a sweep), the presets.
+//! - [`sweep`]: sweeps over several fields at once and named variants of a base scenario.
+//! - [`summary`]: a batch's table: per job its swept values, status and key metrics, as
+//!   JSON or CSV.
 //! - [`run()`]: a scenario in, a [`ScenarioResult`] out.
 //! - [`result`]: the typed results; [`series`]: time series as columns and CSV.
 //! - [`schema`]: the JSON Schemas derived from the same types.
@@ -24,6 +27,8 @@ pub mod result;
 mod run;
 pub mod schema;
 pub mod series;
+pub mod summary;
+pub mod sweep;
 mod validate;
 
 pub use document::{
@@ -41,8 +46,12 @@ pub use result::{
 };
 pub use run::run;
 pub use series::{channel_extract, time_series_columns, time_series_csv, TimeSeriesColumns};
+pub use summary::{channel_summaries, BatchRow, ChannelSummary, Metric, SummaryTable};
+pub use sweep::{SweepSpec, Variant};
 
 #[cfg(test)]
 mod ride_tests;
+#[cfg(test)]
+mod sweep_tests;
 #[cfg(test)]
 mod tests;

@@ -52,6 +52,14 @@ pub const MAX_BLOCKS: usize = 2;
 pub const MAX_DESCRIPTION_CHARS: usize = 2000;
 /// Most scenarios one batch expands into.
 pub const MAX_BATCH: usize = 100;
+/// Most fields one sweep varies at once (its jobs are the cartesian product of their values).
+pub const MAX_SWEEP_FIELDS: usize = 4;
+/// Most named variants one batch compares.
+pub const MAX_VARIANTS: usize = 10;
+/// Most entries of a job's `swept` labels: every swept field and the variant.
+pub const MAX_SWEPT_FIELDS: usize = MAX_SWEEP_FIELDS + 1;
+/// Most characters of a variant's name.
+pub const MAX_VARIANT_NAME_CHARS: usize = 64;
 /// Highest rate of a block test's default time series, Hz.
 pub const BLOCK_TEST_SERIES_RATE_HZ: f64 = 512.0;
 /// Longest daily exposure of the health assessment, h (a day).

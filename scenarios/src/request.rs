@@ -1,11 +1,13 @@
 //! What a client sends: a scenario or a preset with overrides ([`ScenarioRequest`]), and
-//! batches of them ([`BatchRequest`]: a list, or a base scenario swept over one field). The
+//! batches of them ([`BatchRequest`]: a list, or a base scenario swept and varied,
+//! [`crate::sweep`]). The
 //! presets are the files in `scenarios/presets/`, embedded at build time (the files are the
 //! one source).
 
 use crate::document::Scenario;
 use crate::error::{from_value, FieldError};
 use crate::limits::MAX_BATCH;
+pub use crate::sweep::{BatchSweep, Sweep, SweepSpec, Variant};
 use crate::validate::check_batch_work;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -130,31 +132,8 @@ pub struct BatchList {
     pub scenarios: Vec<Value>,
 }
 
-/// A batch given as one scenario swept over one field.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BatchSweep {
-    /// The scenario (or preset) that every job starts from.
-    #[schemars(with = "ScenarioRequest")]
-    pub base: Value,
-    pub sweep: Sweep,
-}
-
-/// One field of the base scenario and the values it takes, one job each.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Sweep {
-    /// A path into the scenario: `speed_kmh`, `seed`, `parameters.K1`, `engine.force`,
-    /// `motors.phases[2]`, `blocks[0].height`.
-    #[schemars(length(min = 1))]
-    pub field: String,
-    /// 1 to 100 values, each a value of that field.
-    #[schemars(length(min = 1, max = MAX_BATCH))]
-    pub values: Vec<Value>,
-}
-
-/// `POST /v1/batches`: a list of scenarios, or a base scenario and a sweep; told apart by the
-/// `scenarios` member.
+/// `POST /v1/batches`: a list of scenarios, or a base scenario with a sweep and/or variants;
+/// told apart by the `scenarios` member.
 #[derive(Debug, Clone, PartialEq, Serialize, JsonSchema)]
 #[serde(untagged)]
 pub enum BatchRequest {
@@ -164,8 +143,8 @@ pub enum BatchRequest {
 
 impl BatchRequest {
     /// Expands a batch request into validated scenarios (at most [`MAX_BATCH`]). Errors name
-    /// the item: `scenarios[2].speed_kmh`, `base.grade`, `sweep.values[3]` (the reason then
-    /// names the field inside).
+    /// the item: `scenarios[2].speed_kmh`, `base.grade`, `sweep.values[3]`,
+    /// `sweep[1].values[0]`, `variants[0].name` (the reason then names the field inside).
     pub fn scenarios_from(doc: &Value) -> Result<Vec<Scenario>, FieldError> {
         if !doc.is_object() {
             return Err(FieldError::new(
@@ -202,33 +181,7 @@ impl BatchRequest {
             return Ok(scenarios);
         }
         let batch: BatchSweep = from_value(doc)?;
-        let base = ScenarioRequest::scenario_document(&batch.base).map_err(|e| e.within("base"))?;
-        if !base.is_object() {
-            return Err(FieldError::new("base", base, "must be a JSON object"));
-        }
-        let Sweep { field, values } = batch.sweep;
-        if !(1..=MAX_BATCH).contains(&values.len()) {
-            return Err(length_error("sweep.values", &values));
-        }
-        let sent = json!(values);
-        let scenarios: Vec<Scenario> = values
-            .into_iter()
-            .enumerate()
-            .map(|(i, value)| {
-                let mut doc = base.clone();
-                set_path(&mut doc, &field, value.clone())
-                    .map_err(|reason| FieldError::new("sweep.field", field.as_str(), reason))?;
-                Scenario::from_value(&doc).map_err(|e| {
-                    FieldError::new(
-                        format!("sweep.values[{i}]"),
-                        value,
-                        format!("as `{}` = {}: {}", e.field_name(), e.value, e.reason),
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        check_batch_work(&scenarios, "sweep.values", &sent)?;
-        Ok(scenarios)
+        batch.scenarios()
     }
 }
 
@@ -268,7 +221,7 @@ fn path_steps(path: &str) -> Option<Vec<Step<'_>>> {
 }
 
 /// Sets `path` in `doc`, creating missing objects on the way (array elements must exist).
-fn set_path(doc: &mut Value, path: &str, value: Value) -> Result<(), String> {
+pub(crate) fn set_path(doc: &mut Value, path: &str, value: Value) -> Result<(), String> {
     let steps = path_steps(path).ok_or_else(|| "not a path like `parameters.K1`".to_string())?;
     let mut v = doc;
     for (n, step) in steps.iter().enumerate() {

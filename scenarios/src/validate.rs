@@ -121,6 +121,13 @@ impl Scenario {
                 ));
             }
         }
+        if self.swept.len() > MAX_SWEPT_FIELDS {
+            return Err(FieldError::new(
+                "swept",
+                serde_json::json!(self.swept),
+                format!("at most {MAX_SWEPT_FIELDS} labels (the swept fields and the variant)"),
+            ));
+        }
         let v = self.speed_kmh;
         check_range(
             "speed_kmh",
