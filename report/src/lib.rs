@@ -6,6 +6,7 @@ pub mod chart;
 mod error;
 pub mod paper;
 pub mod plot;
+pub mod plot_batch;
 mod plot_octave;
 
 pub use error::ReportError;

@@ -4,10 +4,12 @@
 //! Exit status: 0 done; 2 a mistake in the command line or in the scenario (the message on
 //! stderr names the field and the value); 1 the run failed or the output could not be written.
 
+use crate::cli_batch::{is_batch, render, run_all, Format};
+use crate::progress::Progress;
 use crate::serve::{serve, ServeOptions};
 use crate::worker::{work, WorkerOptions};
 use agrivib_scenarios::{
-    merge_patch, parse_json, preset_names, request::preset_scenario, run, FieldError,
+    merge_patch, parse_json, preset_names, request::preset_scenario, run, BatchRequest, FieldError,
     ScenarioRequest, ScenarioResult,
 };
 use anyhow::Context;
@@ -45,7 +47,8 @@ pub enum Command {
     },
 }
 
-/// The options of `agrivib run`.
+/// The options of `agrivib run`: one scenario, or a batch file (the body of `POST
+/// /v1/batches`), whose jobs run one after another.
 #[derive(Debug, Clone, clap::Args)]
 #[command(group(clap::ArgGroup::new("scenario").required(true).args(["file", "preset"])))]
 pub struct RunOptions {
@@ -60,9 +63,18 @@ pub struct RunOptions {
     /// Write the results JSON to OUT instead of stdout
     #[arg(long, short, value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// Write DIR/<channel>.svg (time history and PSD) for each output
+    /// Write DIR/<channel>.svg (time history and PSD) for each output; for a batch file,
+    /// DIR/summary.svg (a_w of a_cab against the first numeric swept field)
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
+    /// Print the summary table (per job: swept values, status, RMS, a_w, VDV, A(8), verdict
+    /// per channel) instead of the results JSON; a batch file prints it as json by default
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<Format>,
+    /// No progress bar and no warnings on stderr (errors still); the bar is drawn only when
+    /// stderr is a terminal and the run lasts over a second
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// A failure and its exit status.
@@ -169,26 +181,101 @@ fn requested_document(args: &RunOptions) -> Result<(String, serde_json::Value), 
 
 fn run_command(args: &RunOptions) -> Result<(), Failure> {
     let (source, doc) = requested_document(args)?;
+    if is_batch(&doc) {
+        return run_batch_command(args, &source, &doc);
+    }
     let s = agrivib_scenarios::Scenario::from_value(&doc).map_err(|e| input_error(&source, e))?;
-    let result = run(&s, &mut |_| true).with_context(|| source.clone())?;
-    for line in warning_lines(&result) {
-        eprintln!("{line}");
+    let mut progress = Progress::new(args.quiet);
+    let outcome = run(&s, &mut |f| {
+        progress.set(f, "run");
+        true
+    });
+    progress.finish();
+    let result = outcome.with_context(|| source.clone())?;
+    if !args.quiet {
+        for line in warning_lines(&result) {
+            eprintln!("{line}");
+        }
     }
     if let Some(dir) = &args.plots {
         write_plots(&result, &s.outputs, dir)?;
     }
-    let text = serde_json::to_string(&result).context("serialise the result")?;
+    let text = match args.format {
+        Some(format) => {
+            let table = agrivib_scenarios::SummaryTable::new(vec![crate::cli_batch::row(
+                0,
+                &s,
+                &Ok(result),
+            )]);
+            render(&table, format)?
+        }
+        None => serde_json::to_string(&result).context("serialise the result")? + "\n",
+    };
+    write_output(args, &text)
+}
+
+/// The results (or the table) to `--output`, or stdout.
+fn write_output(args: &RunOptions, text: &str) -> Result<(), Failure> {
     match &args.output {
-        Some(out) => std::fs::write(out, text + "\n")
-            .with_context(|| format!("{}: cannot write", out.display()))?,
-        None => println!("{text}"),
+        Some(out) => {
+            std::fs::write(out, text).with_context(|| format!("{}: cannot write", out.display()))?
+        }
+        None => print!("{text}"),
+    }
+    Ok(())
+}
+
+/// `agrivib run BATCH.json`: every job, then the summary table; exit 1 when a job failed (the
+/// table is printed all the same, the job `failed` with its reason).
+fn run_batch_command(
+    args: &RunOptions,
+    source: &str,
+    doc: &serde_json::Value,
+) -> Result<(), Failure> {
+    if args.overrides.is_some() {
+        return Err(input_error(
+            "--overrides",
+            FieldError::new(
+                "overrides",
+                serde_json::Value::Null,
+                "applies to one scenario, not a batch file: edit its base or its scenarios",
+            ),
+        ));
+    }
+    let scenarios = BatchRequest::scenarios_from(doc).map_err(|e| input_error(source, e))?;
+    let mut progress = Progress::new(args.quiet);
+    let (table, warnings) = run_all(&scenarios, &mut progress);
+    progress.finish();
+    if !args.quiet {
+        for line in &warnings {
+            eprintln!("{line}");
+        }
+    }
+    if let Some(dir) = &args.plots {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        match agrivib_report::plot_batch::batch_svg(&table, &Default::default()) {
+            Ok(svg) => {
+                let path = dir.join("summary.svg");
+                std::fs::write(&path, svg).with_context(|| path.display().to_string())?;
+            }
+            Err(e) if !args.quiet => eprintln!("warning: no summary plot: {}", e.reason),
+            Err(_) => {}
+        }
+    }
+    write_output(args, &render(&table, args.format.unwrap_or(Format::Json))?)?;
+    let failed = table.jobs.iter().filter(|r| r.status == "failed").count();
+    if failed > 0 {
+        return Err(Failure::from(anyhow::anyhow!(
+            "{source}: {failed} of {} jobs failed",
+            table.jobs.len()
+        )));
     }
     Ok(())
 }
 
 /// The result's warnings as `agrivib run` prints them on stderr: `warning: <text>`, a
 /// compare's with its side (`warning: road_only: <text>`).
-fn warning_lines(result: &ScenarioResult) -> Vec<String> {
+pub(crate) fn warning_lines(result: &ScenarioResult) -> Vec<String> {
     result
         .sides()
         .into_iter()

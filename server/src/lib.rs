@@ -1,7 +1,8 @@
 //! agrivib's binary crate: the HTTP service, the job store and queue, and the command line,
 //! over the scenario engine (`agrivib-scenarios`) and the report (`agrivib-report`).
 //!
-//! - [`cli`]: `agrivib serve | worker | run | scenarios | paper` (clap).
+//! - [`cli`]: `agrivib serve | worker | run | scenarios | paper` (clap); `cli_batch`: a batch
+//!   file run by `agrivib run` and its summary table; `progress`: the run's progress bar.
 //! - [`serve`]: the service's options and life.
 //! - [`http`]: routes, problem documents, authentication, OpenAPI.
 //! - [`queue`]: the bounded queue and its worker threads.
@@ -20,7 +21,9 @@ macro_rules! note {
 }
 
 pub mod cli;
+mod cli_batch;
 pub mod http;
+mod progress;
 pub mod queue;
 pub mod serve;
 pub mod store;

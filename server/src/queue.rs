@@ -807,9 +807,14 @@ pub fn plot_part(channel: &str) -> String {
 /// Name of the stored part the time series CSV is.
 pub const CSV_PART: &str = "timeseries.csv";
 
+/// Name of the stored part a batch summary reads: the key metrics of each channel
+/// (`agrivib_scenarios::summary::channel_summaries`), so a summary of many jobs parses no
+/// whole result.
+pub const SUMMARY_PART: &str = "summary";
+
 /// What is stored beside a result so that a plot or the CSV reads only what it needs: each
-/// channel's extract (its statistics, PSD and time series) and, when the scenario asked for a
-/// time series, the CSV as served.
+/// channel's extract (its statistics, PSD and time series), when the scenario asked for a
+/// time series the CSV as served, and the channels' key metrics for a batch summary.
 fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, String)>> {
     let mut parts = Vec::new();
     for channel in &result.scenario().outputs {
@@ -820,5 +825,9 @@ fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, Stri
     if let Some(csv) = time_series_csv(result) {
         parts.push((CSV_PART.to_string(), csv));
     }
+    parts.push((
+        SUMMARY_PART.to_string(),
+        serde_json::to_string(&agrivib_scenarios::summary::channel_summaries(result))?,
+    ));
     Ok(parts)
 }

@@ -142,7 +142,15 @@ fn every_endpoint_answers() {
         0
     );
 
-    // Every path of the OpenAPI document exists.
+    // Every path of the OpenAPI document exists (a batch's paths take a batch's id).
+    let batch = client
+        .post_json(
+            "/v1/batches",
+            &json!({"scenarios": [short_random_road(2.0)]}),
+        )
+        .json();
+    let batch_id = batch["batchID"].as_str().unwrap().to_string();
+    client.wait_finished(batch["jobs"][0]["jobID"].as_str().unwrap(), FINISH);
     let openapi = client.get("/v1/openapi.json").json();
     assert_eq!(openapi["openapi"], "3.1.0");
     for (path, operations) in openapi["paths"].as_object().unwrap() {
@@ -151,8 +159,13 @@ fn every_endpoint_answers() {
         } else {
             "a_cab.svg"
         };
+        let id = if path.starts_with("/v1/batches/") {
+            &batch_id
+        } else {
+            &id
+        };
         let concrete = path
-            .replace("{id}", &id)
+            .replace("{id}", id)
             .replace("{name}", RANDOM_ROAD)
             .replace("{file}", file);
         for method in operations.as_object().unwrap().keys() {

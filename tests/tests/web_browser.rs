@@ -218,6 +218,61 @@ fn preset_with_override_to_result(page: &Page) {
         );
     }
 
+    // The ISO 2631-1 assessment of each acceleration channel: a_w, VDV and A(8) as in the
+    // results JSON, the governing method and the verdict as named there.
+    let assessed: Vec<Shown> = page.session.script(
+        "return [...document.querySelectorAll('#assessment-table td[data-metric]')].map((d) => { \
+           const v = d.querySelector('data'); \
+           return { channel: d.closest('tr').dataset.channel, metric: d.dataset.metric, \
+             value: v ? Number(v.value) : -1, text: d.textContent }; });",
+        &[],
+    );
+    let accelerations: Vec<&String> = channels
+        .iter()
+        .filter(|(_, c)| c.get("iso2631").is_some())
+        .map(|(name, _)| name)
+        .collect();
+    assert!(!accelerations.is_empty(), "the preset has an acceleration");
+    assert_eq!(
+        assessed.len(),
+        accelerations.len() * 6,
+        "six cells a channel"
+    );
+    for s in &assessed {
+        let iso = &results["channels"][&s.channel]["iso2631"];
+        let exact = match s.metric.as_str() {
+            "a_w" => iso["weighted_rms"].as_f64(),
+            "vdv" => iso["vdv"].as_f64(),
+            "a8" => iso["health"]["a8"].as_f64(),
+            "governing_method" => {
+                assert_eq!(
+                    s.text.replace(' ', "_"),
+                    iso["governing_method"].as_str().unwrap()
+                );
+                continue;
+            }
+            "verdict" => {
+                assert_eq!(
+                    s.text.replace(' ', "_"),
+                    iso["health"]["verdict"].as_str().unwrap()
+                );
+                continue;
+            }
+            "reaction" => {
+                assert_eq!(s.text, iso["comfort"]["reaction"].as_str().unwrap());
+                continue;
+            }
+            other => panic!("unexpected cell {other}"),
+        };
+        assert_eq!(
+            Some(s.value),
+            exact,
+            "{} {}: the page's value is the results JSON's",
+            s.channel,
+            s.metric
+        );
+    }
+
     let plots: Vec<(String, u32)> = page.session.wait_for(
         "every plot image loaded",
         RUN,

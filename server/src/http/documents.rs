@@ -9,6 +9,7 @@ use agrivib_model::response::Mode;
 use agrivib_model::state_space::OutputInfo;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// A link (OGC API – Processes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -60,6 +61,11 @@ pub struct StatusInfo {
     /// The batch the job belongs to.
     #[serde(rename = "batchID", default, skip_serializing_if = "Option::is_none")]
     pub batch_id: Option<String>,
+    /// What its batch set in this job: field path → value, and `variant` (the scenario's
+    /// `swept`); absent when nothing was.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub swept: BTreeMap<String, serde_json::Value>,
+    /// `self`; `results` once successful; `collection` (the batch's summary) in a batch.
     pub links: Vec<Link>,
 }
 
@@ -149,7 +155,18 @@ pub fn job_path(id: &str) -> String {
     format!("/v1/jobs/{id}")
 }
 
-/// The status document of a job.
+/// The status document of a job, with the values its batch set in it.
+pub fn labelled_status_info(
+    job: &JobRecord,
+    swept: BTreeMap<String, serde_json::Value>,
+) -> StatusInfo {
+    let mut info = status_info(job);
+    info.swept = swept;
+    info
+}
+
+/// The status document of a job (without its `swept` labels, which are in its scenario:
+/// [`labelled_status_info`]).
 pub fn status_info(job: &JobRecord) -> StatusInfo {
     let path = job_path(&job.id);
     let mut links = vec![Link::new(
@@ -166,6 +183,9 @@ pub fn status_info(job: &JobRecord) -> StatusInfo {
             "results",
         ));
     }
+    if let Some(batch) = &job.batch_id {
+        links.push(super::batches::summary_link(batch));
+    }
     StatusInfo {
         job_id: job.id.clone(),
         status: job.status,
@@ -178,6 +198,7 @@ pub fn status_info(job: &JobRecord) -> StatusInfo {
         updated: rfc3339(job.updated_ms),
         progress: job.progress,
         batch_id: job.batch_id.clone(),
+        swept: BTreeMap::new(),
         links,
     }
 }

@@ -1,8 +1,9 @@
 //! The job routes: submit one scenario or a batch, list, follow, cancel, and read a
 //! successful job's result, plots and time series.
 
+use super::batches::swept_of;
 use super::body::{fingerprint, idempotency_key, json_body, new_id};
-use super::documents::{job_path, status_info, BatchAccepted, JobList, Link};
+use super::documents::{job_path, labelled_status_info, BatchAccepted, JobList, Link, StatusInfo};
 use super::limits::{
     DEFAULT_PAGE_LIMIT, MAX_CONCURRENT_RESULT_READS, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S,
     PROCESS_ID, RESULT_READ_RETRY_AFTER_S, RESULT_READ_WAIT_S,
@@ -39,6 +40,9 @@ fn parse_guarded<T>(parse: impl FnOnce() -> Result<T, FieldError>) -> Result<T, 
 fn scenario_of(document: &Value) -> Result<Scenario, Problem> {
     parse_guarded(|| ScenarioRequest::scenario_from(document))
 }
+
+/// The values a batch set in a job (`Scenario::swept`).
+type Swept = std::collections::BTreeMap<String, Value>;
 
 /// What a submission made (or found, for a replayed idempotency key).
 struct Submitted {
@@ -134,8 +138,8 @@ fn submit(
 }
 
 /// A status document, with `Retry-After` while the job is not finished.
-fn status_response(status: StatusCode, job: &JobRecord) -> Response {
-    let mut response = json_response(status, &status_info(job));
+fn status_response(status: StatusCode, job: &JobRecord, swept: Swept) -> Response {
+    let mut response = json_response(status, &labelled_status_info(job, swept));
     if !job.status.is_finished() {
         response
             .headers_mut()
@@ -161,6 +165,7 @@ pub async fn submit_job(
     let key = idempotency_key(&headers)?;
     let document = json_body(&headers, body)?;
     let scenario = scenario_of(&document)?;
+    let swept = scenario.swept.clone();
     let key = key.map(|k| (k, fingerprint("/v1/jobs", &document)));
     let submitted = blocking(move || submit(&app, vec![scenario], false, key)).await?;
     let job = submitted
@@ -168,7 +173,7 @@ pub async fn submit_job(
         .first()
         .ok_or_else(|| Problem::internal("the submitted job is missing from the store"))?;
     accepted(
-        status_response(StatusCode::ACCEPTED, job),
+        status_response(StatusCode::ACCEPTED, job, swept),
         &job_path(&job.id),
         submitted.replayed,
     )
@@ -199,8 +204,12 @@ pub async fn submit_batch(
     // The array that made too many jobs, as sent.
     let (count_field, pointer) = if document.get("scenarios").is_some() {
         ("scenarios", "/scenarios")
-    } else {
+    } else if document.pointer("/sweep/values").is_some() {
         ("sweep.values", "/sweep/values")
+    } else if document.get("sweep").is_some() {
+        ("sweep", "/sweep")
+    } else {
+        ("variants", "/variants")
     };
     if scenarios.is_empty() || scenarios.len() > capacity {
         return Err(Problem::new(
@@ -218,19 +227,29 @@ pub async fn submit_batch(
         ));
     }
     let key = key.map(|k| (k, fingerprint("/v1/batches", &document)));
+    // A replay is of the same body, so of the same jobs with the same labels, in order.
+    let labels: Vec<Swept> = scenarios.iter().map(|s| s.swept.clone()).collect();
     let submitted = blocking(move || submit(&app, scenarios, true, key)).await?;
     let batch_id = submitted.batch_id.unwrap_or_default();
     let monitor = format!("/v1/jobs?batch={batch_id}");
     let body = BatchAccepted {
+        links: vec![
+            Link::new(
+                monitor.clone(),
+                "monitor",
+                "application/json",
+                "the batch's jobs",
+            ),
+            super::batches::summary_link(&batch_id),
+        ],
         batch_id,
         number_of_jobs: submitted.jobs.len(),
-        jobs: submitted.jobs.iter().map(status_info).collect(),
-        links: vec![Link::new(
-            monitor.clone(),
-            "monitor",
-            "application/json",
-            "the batch's jobs",
-        )],
+        jobs: submitted
+            .jobs
+            .iter()
+            .zip(labels)
+            .map(|(job, swept)| labelled_status_info(job, swept))
+            .collect(),
     };
     accepted(
         json_response(StatusCode::ACCEPTED, &body),
@@ -299,7 +318,15 @@ pub async fn list_jobs(
         }
     }
     let page_filter = filter.clone();
-    let (jobs, total) = blocking(move || Ok(app.store.list(&page_filter)?)).await?;
+    let (jobs, total) = blocking(move || {
+        let (jobs, total) = app.store.list(&page_filter)?;
+        let jobs: Vec<StatusInfo> = jobs
+            .iter()
+            .map(|job| Ok(labelled_status_info(job, swept_of(&app.store, &job.id)?)))
+            .collect::<Result<_, Problem>>()?;
+        Ok((jobs, total))
+    })
+    .await?;
     let page_link = |offset: u64, rel: &str| -> Link {
         let mut query = format!("limit={}&offset={offset}", filter.limit);
         if !filter.statuses.is_empty() {
@@ -325,7 +352,7 @@ pub async fn list_jobs(
     Ok(json_response(
         StatusCode::OK,
         &JobList {
-            jobs: jobs.iter().map(status_info).collect(),
+            jobs,
             number_matched: total,
             number_returned: returned,
             links,
@@ -361,7 +388,8 @@ pub async fn job_status(
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
     let job = load_job(&app, &id).await?;
-    Ok(status_response(StatusCode::OK, &job))
+    let swept = blocking(move || swept_of(&app.store, &id)).await?;
+    Ok(status_response(StatusCode::OK, &job, swept))
 }
 
 /// `DELETE /v1/jobs/{id}`: a queued job is dismissed at once, a running one is stopped; a
@@ -371,7 +399,9 @@ pub async fn dismiss_job(
     id: Result<Path<String>, PathRejection>,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
-    let job = blocking(move || {
+    let (job, swept) = blocking(move || {
+        // Read before a finished job is deleted with its scenario.
+        let swept = swept_of(&app.store, &id)?;
         let before = app
             .store
             .dismiss(&id)?
@@ -384,13 +414,17 @@ pub async fn dismiss_job(
             app.store.delete(&id)?;
             job.status = Status::Dismissed;
             job.message = "the job and its results are deleted".into();
-            return Ok(job);
+            return Ok((job, swept));
         }
         app.queue.cancel(&id, before);
-        app.store.job(&id)?.ok_or_else(|| Problem::no_such_job(&id))
+        let job = app
+            .store
+            .job(&id)?
+            .ok_or_else(|| Problem::no_such_job(&id))?;
+        Ok((job, swept))
     })
     .await?;
-    Ok(status_response(StatusCode::OK, &job))
+    Ok(status_response(StatusCode::OK, &job, swept))
 }
 
 /// Why a job has no result yet (404 `result-not-ready`, with `Retry-After`) or never will.

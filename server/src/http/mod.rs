@@ -5,6 +5,7 @@
 //! - [`body`]: request bodies, the `Idempotency-Key`;
 //! - [`documents`]: the answers as types (status, lists, batches, health, model);
 //! - [`jobs`]: submit, list, follow, cancel, results, plots, CSV;
+//! - [`batches`]: a batch's summary table (JSON, CSV) and its plot;
 //! - [`catalog`]: presets, model, schemas, OpenAPI, health;
 //! - [`openapi`]: the OpenAPI 3.1 document, from the same types and [`limits`];
 //! - [`conn`]: the accept loop, connection limit and timeouts, and the request heads read
@@ -15,6 +16,7 @@
 //! know scenarios only as `agrivib-scenarios` documents: no physics here.
 
 pub mod auth;
+pub mod batches;
 pub mod body;
 pub mod catalog;
 pub mod conn;
@@ -79,6 +81,12 @@ pub fn router(app: Arc<App>) -> Router {
             get(jobs::job_time_series_csv),
         )
         .route("/v1/batches", post(jobs::submit_batch))
+        .route("/v1/batches/{id}", get(batches::batch_summary))
+        .route(
+            "/v1/batches/{id}/summary.csv",
+            get(batches::batch_summary_csv),
+        )
+        .route("/v1/batches/{id}/plot.svg", get(batches::batch_plot))
         .merge(crate::web::routes())
         .fallback(unknown_route)
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))

@@ -2,6 +2,7 @@
 //! response body refers to a schema derived (schemars) from the Rust type that parses or
 //! writes it, so the document cannot drift from the code; the limits come from [`super::limits`].
 
+use super::batches::BatchSummary;
 use super::catalog::schema_names;
 use super::documents::{BatchAccepted, Health, JobList, ModelDocument, PresetList, StatusInfo};
 use super::limits::{
@@ -233,7 +234,43 @@ fn paths(c: &mut Components) -> Map<String, Value> {
     let accepted = c.schema::<BatchAccepted>();
     let r = submission_responses(c, accepted, "every job stored and queued (all or none)");
     let body = c.schema::<BatchRequest>();
-    add("/v1/batches", "post", operation(c, "submit_batch", "many jobs in one request: a list of scenarios, or one scenario swept over a list of values of a field", vec![idempotency_key], Some(body), r));
+    add("/v1/batches", "post", operation(c, "submit_batch", "many jobs in one request: a list of scenarios, or one scenario swept over the values of one field or of several at once (their cartesian product), and/or named variants of it", vec![idempotency_key], Some(body), r));
+    let batch_id = json!({"name": "id", "in": "path", "required": true, "schema": {"type": "string"},
+           "description": "the batch's id (batchID)"});
+    let mut r = ok(
+        "the batch's jobs: swept values, status, key metrics per channel",
+        c.schema::<BatchSummary>(),
+    );
+    r["404"] = problem(c, "no such batch");
+    add(
+        "/v1/batches/{id}",
+        "get",
+        operation(
+            c,
+            "get_batch",
+            "a batch's summary table, read from its jobs",
+            vec![batch_id.clone()],
+            None,
+            r,
+        ),
+    );
+    let mut r = json!({"200": {"description": "the summary table", "content": {"text/csv": {"schema": {"type": "string"}}}}});
+    r["404"] = problem(c, "no such batch");
+    add("/v1/batches/{id}/summary.csv", "get", operation(c, "get_batch_csv", "a batch's summary table as CSV (index, jobID, status, the swept fields, then per channel rms, a_w, vdv, a8 and verdict)", vec![batch_id.clone()], None, r));
+    let mut r = json!({"200": {"description": "the plot", "content": {"image/svg+xml": {"schema": {"type": "string"}}}}});
+    r["400"] = problem(
+        c,
+        "an unknown query parameter, or a metric, channel or field the batch cannot plot",
+    );
+    r["404"] = problem(c, "no such batch");
+    let plot_query = vec![
+        batch_id,
+        json!({"name": "metric", "in": "query", "schema": {"type": "string", "enum": ["rms", "weighted_rms", "vdv", "a8"]},
+               "description": "default weighted_rms where the channel has it, else rms"}),
+        json!({"name": "channel", "in": "query", "schema": {"type": "string"}, "description": "default a_cab, else the first channel"}),
+        json!({"name": "x", "in": "query", "schema": {"type": "string"}, "description": "a swept field with numbers for values; default the first"}),
+    ];
+    add("/v1/batches/{id}/plot.svg", "get", operation(c, "get_batch_plot", "one metric of one channel against one swept field, a line per combination of the other swept values", plot_query, None, r));
 
     let mut r = ok("a page of status documents", c.schema::<JobList>());
     r["400"] = problem(c, "an unknown or invalid query parameter");

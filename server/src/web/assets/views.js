@@ -186,6 +186,36 @@ function compareTable(result) {
     h('tbody', {}, rows));
 }
 
+// ISO 2631-1 of each acceleration channel (each side of a compare): a_w, VDV, the method
+// that governs and why, the comfort reaction from it, the daily exposure A(8) and the
+// Directive 2002/44/EC verdict.
+function assessmentTable(result) {
+  const sides = result.kind === 'compare'
+    ? [['coupled ', result.coupled], ['road only ', result.road_only]] : [['', result]];
+  const rows = [];
+  for (const [side, run] of sides) {
+    for (const [name, c] of Object.entries(run.channels)) {
+      const a = c.iso2631;
+      if (!a) continue;
+      rows.push(h('tr', { 'data-channel': `${side}${name}`.trim() },
+        h('th', { scope: 'row' }, `${side}${name}`),
+        h('td', { class: 'n', 'data-metric': 'a_w' }, num(a.weighted_rms)),
+        h('td', { class: 'n', 'data-metric': 'vdv' }, num(a.vdv)),
+        h('td', { 'data-metric': 'governing_method', title: a.governing_reason }, a.governing_method.replace(/_/g, ' ')),
+        h('td', { 'data-metric': 'reaction' }, a.comfort.reaction),
+        h('td', { class: 'n', 'data-metric': 'a8' }, num(a.health.a8)),
+        h('td', { 'data-metric': 'verdict' }, a.health.verdict.replace(/_/g, ' '))));
+    }
+  }
+  if (!rows.length) return null;
+  const heads = ['channel', 'a_w (m/s²)', 'VDV (m/s^1.75)', 'governing method', 'comfort reaction',
+    'A(8) (m/s²)', 'verdict (2002/44/EC)'];
+  return h('table', { class: 'channels', id: 'assessment-table' },
+    h('caption', {}, `ISO 2631-1 assessment for ${fmt(result.scenario.exposure_h || 8)} h a day (the governing method's reason on hover)`),
+    h('thead', {}, h('tr', {}, heads.map((t, i) => h('th', { scope: 'col', class: [1, 2, 5].includes(i) ? 'n' : null }, t)))),
+    h('tbody', {}, rows));
+}
+
 async function plotFigure(id, channel) {
   const img = h('img', { alt: `${channel}: time history and PSD`, width: 900, height: 1026, 'data-plot': channel });
   const figure = h('figure', { class: 'plot' }, img, h('figcaption', {}, `${channel}: time history, PSD and log-log PSD`));
@@ -207,6 +237,8 @@ async function showResult(id) {
     h('p', {}, `${s.kind.replace('_', ' ')}, ${s.method} method, grade ${s.grade}, ${s.speed_kmh} km/h, ${s.duration_s} s at ${s.sample_rate_hz} Hz` +
       (result.analysis ? `; ${fmt(result.analysis.analysed_duration_s)} s analysed after ${fmt(result.analysis.settle_s)} s` : '')));
   box.append(h('div', { class: 'scroll' }, result.kind === 'compare' ? compareTable(result) : channelTable(result)));
+  const assessment = assessmentTable(result);
+  if (assessment) box.append(h('h2', {}, 'ISO 2631-1 assessment'), h('div', { class: 'scroll' }, assessment));
   const downloads = h('ul', { class: 'downloads' },
     h('li', {}, h('button', { type: 'button', onclick: () => saveBlob(new Blob([text], { type: 'application/json' }), `${id}.json`) }, 'results JSON')),
     s.time_series ? h('li', {}, h('button', { type: 'button', onclick: () => download(`/v1/jobs/${id}/timeseries.csv`, `${id}.csv`) }, 'time series CSV')) : null,
@@ -231,7 +263,7 @@ function flatten(value, prefix, out) {
 function sweptFields(scenarios) {
   const flats = scenarios.map((s) => flatten(s, '', {}));
   const keys = new Set(flats.flatMap((f) => Object.keys(f)));
-  return [...keys].filter((k) => k !== 'description' && flats.some((f) => !deepEqual(f[k], flats[0][k])));
+  return [...keys].filter((k) => k !== 'description' && !k.startsWith('swept.') && flats.some((f) => !deepEqual(f[k], flats[0][k])));
 }
 
 function metricPlot(points, xName, yName) {
