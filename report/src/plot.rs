@@ -23,9 +23,10 @@
 //! RMS in the legend. Spectral tones (no density) are drawn as vertical marks in both PSDs,
 //! labelled in the linear one.
 
-use crate::chart::{self, Axis, Chart, Mark, Series, Shade};
+use crate::chart::{self, Axis, Chart, Dash, Mark, Series, Shade};
 use crate::plot_octave::octave_panel;
 use agrivib_scenarios::result::{DirectiveVerdict, GoverningMethod, Iso2631Assessment};
+use agrivib_scenarios::summary::pretty_unit;
 use agrivib_scenarios::{
     time_series_columns, ChannelResult, Kind, Method, PsdSettings, RunResult, ScenarioResult,
 };
@@ -37,6 +38,8 @@ const LOG_DECADES: i32 = 8;
 /// Peaks labelled in the linear PSD panel, per side.
 const LABELLED_PEAKS: usize = 3;
 const COLOURS: [&str; 2] = ["#1f5fa8", "#d2691e"];
+/// The block-passage rules of a block test's time history (dark grey).
+const PASSAGE_COLOUR: &str = "#444444";
 
 /// One curve set: a run (or one side of a compare), its channel and its label.
 struct Side<'a> {
@@ -62,7 +65,9 @@ pub fn channel_svg(result: &ScenarioResult, channel: &str) -> Option<String> {
             })
         })
         .collect::<Option<_>>()?;
-    let unit = sides[0].channel.unit.as_str();
+    // m/s² as a person writes it (the results keep the ASCII `m/s2`).
+    let unit = pretty_unit(&sides[0].channel.unit);
+    let unit = unit.as_str();
     let scenario = result.scenario();
     let title = format!(
         "{channel} [{unit}]: {} ({} method), grade {}, {} km/h",
@@ -273,9 +278,33 @@ fn time_panel(sides: &[Side], channel: &str, unit: &str) -> Chart {
             .enumerate()
             .map(|(k, &v)| (k as f64 / rate, v))
             .collect();
-        chart = chart.series(Series::new("", points).colour(COLOURS[i]));
+        chart = chart.series(
+            Series::new("", points)
+                .colour(COLOURS[i])
+                .dash(side_dash(i)),
+        );
+    }
+    // Each axle's arrival at each block, labelled (staggered by the chart).
+    for passage in sides[0].run.scenario.block_passages() {
+        if passage.time_s <= duration {
+            chart = chart.mark(Mark::Rule {
+                x: passage.time_s,
+                label: format!("{} axle, block {}", passage.axle, passage.block),
+                colour: PASSAGE_COLOUR,
+            });
+        }
     }
     chart
+}
+
+/// A compare's road-only side is dashed and drawn over the coupled one, so that where the two
+/// coincide (the road's band) both still show.
+fn side_dash(i: usize) -> Dash {
+    if i == 0 {
+        Dash::Solid
+    } else {
+        Dash::Dashed
+    }
 }
 
 /// The times, s from rest, in which a wheel of any side is off the ground (its total tyre
@@ -362,7 +391,11 @@ fn psd_panel(sides: &[Side], unit: &str, log: bool) -> Chart {
             .filter(|(&f, _)| f <= f_hi && (!log || f >= f_lo))
             .map(|(&f, &d)| (f, d))
             .collect();
-        chart = chart.series(Series::new("", points).colour(COLOURS[i]));
+        chart = chart.series(
+            Series::new("", points)
+                .colour(COLOURS[i])
+                .dash(side_dash(i)),
+        );
     }
     for (i, side_tones) in tones.iter().enumerate() {
         for &(f, power) in side_tones {
@@ -526,7 +559,7 @@ mod tests {
             "time, linear and log PSD"
         );
         assert!(svg.contains("2 Hz: 0.6"), "the peak is labelled");
-        assert!(svg.contains("a_cab [m/s2]: random_road (time method), grade D, 30 km/h"));
+        assert!(svg.contains("a_cab [m/s²]: random_road (time method), grade D, 30 km/h"));
         let svg = channel_svg(&result(false), "a_cab").unwrap();
         assert!(svg.contains("No time history"));
         assert_eq!(svg.matches("<polyline").count(), 2);

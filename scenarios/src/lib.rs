@@ -22,6 +22,7 @@ pub mod cache;
 pub mod document;
 pub mod error;
 pub mod limits;
+pub mod passages;
 pub mod request;
 pub mod result;
 mod run;

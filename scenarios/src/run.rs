@@ -238,7 +238,7 @@ fn run_one(s: &Scenario, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunRes
 }
 
 /// The axles by name and wheel number (1 … 6, the left wheel of each).
-const AXLES: [(&str, usize); 3] = [("front", 1), ("middle", 3), ("rear", 5)];
+pub(crate) const AXLES: [(&str, usize); 3] = [("front", 1), ("middle", 3), ("rear", 5)];
 
 /// A block test's passages that the statistics do not see: an axle that reaches a block only
 /// after the run ends, or inside the settle time.

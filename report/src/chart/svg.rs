@@ -375,8 +375,9 @@ pub(super) fn draw_mark(
                 area.top + area.height
             );
             if !s.is_empty() {
+                // Rows under the shades' labels (at `top + 14`), so neither covers the other.
                 let row = (vertical_index % LABEL_ROWS) as f64;
-                let py = area.top + 12.0 + 13.0 * row;
+                let py = area.top + 28.0 + 13.0 * row;
                 if px > area.left + 0.75 * area.width {
                     coloured_label(svg, px - 3.0, py, "end", s, colour);
                 } else {
