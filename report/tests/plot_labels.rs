@@ -113,7 +113,7 @@ fn a_random_road_and_a_spectral_run() {
     every_channel(
         "spectral",
         &result_of(
-            json!({"preset": "paper-random-road-d-30kmh", "overrides": {"method": "spectral"}}),
+            json!({"preset": "paper-random-road-d-30kmh", "overrides": {"method": "spectral", "time_series": null}}),
         ),
     );
 }

@@ -78,8 +78,9 @@ impl Chart {
             }
         }
         let mut verticals = 0;
+        let mut placed = Vec::new();
         for m in &self.marks {
-            draw_mark(svg, m, &area, &x, &y, verticals);
+            draw_mark(svg, m, &area, &x, &y, verticals, &mut placed);
             verticals += match m {
                 Mark::Vertical { .. } => 1,
                 Mark::Rule { label, .. } => !label.is_empty() as usize,
@@ -301,6 +302,7 @@ pub(super) fn draw_mark(
     x: &Mapping,
     y: &Mapping,
     vertical_index: usize,
+    placed: &mut Vec<[f64; 4]>,
 ) {
     let dashed = |svg: &mut String, (x1, y1): (f64, f64), (x2, y2): (f64, f64)| {
         let _ = write!(
@@ -378,11 +380,13 @@ pub(super) fn draw_mark(
                 // Rows under the shades' labels (at `top + 14`), so neither covers the other.
                 let row = (vertical_index % LABEL_ROWS) as f64;
                 let py = area.top + 28.0 + 13.0 * row;
-                if px > area.left + 0.75 * area.width {
-                    coloured_label(svg, px - 3.0, py, "end", s, colour);
+                let (lx, anchor) = if px > area.left + 0.75 * area.width {
+                    (px - 3.0, "end")
                 } else {
-                    coloured_label(svg, px + 3.0, py, "start", s, colour);
-                }
+                    (px + 3.0, "start")
+                };
+                placed.push(label_box(lx, py, anchor, s));
+                coloured_label(svg, lx, py, anchor, s, colour);
             }
         }
         Mark::Circle {
@@ -402,15 +406,51 @@ pub(super) fn draw_mark(
                 "start"
             };
             let dx = if anchor == "end" { -5.0 } else { 5.0 };
-            // above the circle, or below it when that would leave the plot area (the clip)
-            let ly = if py - 4.0 < area.top + 11.0 {
+            // above the circle, or below it when that would leave the plot area (the clip);
+            // then a row further down or up at a time, until it clears every label placed before
+            let first = if py - 4.0 < area.top + 11.0 {
                 py + 14.0
             } else {
                 py - 4.0
             };
+            let bottom = area.top + area.height - 2.0;
+            let ly = (0..2 * LABEL_TRIES)
+                .map(|k| {
+                    // first, then a row below, a row above, two below, …
+                    let step = (k + 1) / 2;
+                    let sign = if k % 2 == 1 { 1.0 } else { -1.0 };
+                    first + sign * 13.0 * step as f64
+                })
+                .filter(|&ly| ly <= bottom && ly >= area.top + 11.0)
+                .find(|&ly| {
+                    let b = label_box(px + dx, ly, anchor, s);
+                    !placed.iter().any(|p| overlaps(p, &b))
+                })
+                .unwrap_or(first);
+            placed.push(label_box(px + dx, ly, anchor, s));
             coloured_label(svg, px + dx, ly, anchor, s, colour);
         }
     }
+}
+
+/// Rows a circle's label may move down (and as many up) to clear the labels placed before it.
+const LABEL_TRIES: usize = 8;
+
+/// The box of an 11 px mark label at (x, y) (its baseline), px: left, top, right, bottom; 0.6 em
+/// a character, a little over sans-serif's average, so that an estimate that clears also clears
+/// as drawn.
+fn label_box(x: f64, y: f64, anchor: &str, s: &str) -> [f64; 4] {
+    let width = s.chars().count() as f64 * 0.6 * 11.0;
+    let (left, right) = match anchor {
+        "end" => (x - width, x),
+        "middle" => (x - width / 2.0, x + width / 2.0),
+        _ => (x, x + width),
+    };
+    [left, y - 10.0, right, y + 3.0]
+}
+
+fn overlaps(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3]
 }
 
 /// A text element at (x, y), its content escaped.
