@@ -19,8 +19,11 @@
 //! assessment (a_w, VDV, the governing method, the comfort reaction, A(8) and the verdict),
 //! then the result's warnings.
 //!
-//! A `compare` result draws its coupled and road-only sides over each other, with each side's
-//! RMS in the legend. Spectral tones (no density) are drawn as vertical marks in both PSDs,
+//! A `compare` result draws its coupled and road-only sides over each other, road only dashed
+//! and on top so that both show where they coincide (the road's band), with each side's RMS in
+//! the legend. A block test's time history marks each axle's arrival at each block
+//! ([`agrivib_scenarios::Scenario::block_passages`]). Units are printed as written (`m/s²`;
+//! the results keep `m/s2`). Spectral tones (no density) are drawn as vertical marks in both PSDs,
 //! labelled in the linear one.
 
 use crate::chart::{self, Axis, Chart, Dash, Mark, Series, Shade};
