@@ -146,7 +146,7 @@ fn every_endpoint_answers() {
     let batch = client
         .post_json(
             "/v1/batches",
-            &json!({"scenarios": [short_random_road(2.0)]}),
+            &json!({"base": short_random_road(2.0), "sweep": {"field": "seed", "values": [1]}}),
         )
         .json();
     let batch_id = batch["batchID"].as_str().unwrap().to_string();
