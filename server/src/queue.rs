@@ -30,7 +30,7 @@
 mod run;
 mod shared;
 
-pub use run::{plot_part, CSV_PART};
+pub use run::{plot_part, CSV_PART, SUMMARY_PART};
 pub use shared::SHARED_POLL_INTERVAL;
 
 use crate::store::{Status, Store};
