@@ -417,7 +417,7 @@ pub(super) fn draw_mark(
             let ly = (0..2 * LABEL_TRIES)
                 .map(|k| {
                     // first, then a row below, a row above, two below, …
-                    let step = (k + 1) / 2;
+                    let step = k.div_ceil(2);
                     let sign = if k % 2 == 1 { 1.0 } else { -1.0 };
                     first + sign * 13.0 * step as f64
                 })
