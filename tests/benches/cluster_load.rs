@@ -102,9 +102,17 @@ fn main() {
         server_support::POLL_INTERVAL
     );
     println!("cluster_load: store                         jobs  jobs/s   p50 s   p99 s");
-    // The harness's cluster runs with fsync off (its commits do not wait for the disk, as the
-    // SQLite store's do): the figure flatters PostgreSQL by what its fsyncs would cost.
-    let cluster = Cluster::start_with("bench", &["shared_preload_libraries=pg_stat_statements"]);
+    // The test harness's cluster runs with fsync off; the bench turns it back on (the later
+    // setting wins), so that PostgreSQL's commits reach the disk as the SQLite store's do
+    // (synchronous = FULL) and the two are compared at the same durability.
+    let cluster = Cluster::start_with(
+        "bench",
+        &[
+            "shared_preload_libraries=pg_stat_statements",
+            "fsync=on",
+            "full_page_writes=on",
+        ],
+    );
     println!(
         "cluster_load: PostgreSQL fsync = {}, synchronous_commit = {} (SQLite: synchronous = FULL)",
         cluster.psql("SHOW fsync").unwrap(),
