@@ -199,6 +199,9 @@ pub struct Instance {
     output_rows: Option<(Arc<Model>, OutputRows)>,
 }
 
+/// A read of at least this many outputs not yet computed computes all of them at once.
+const ALL_OUTPUTS_AT_ONCE: usize = 8;
+
 // One bit per output in `outputs_known`.
 const _: () = assert!(OUTPUT_COUNT <= 64);
 
@@ -395,6 +398,15 @@ impl Instance {
         mut write: impl FnMut(usize, f64),
     ) -> Result<(), CallError> {
         if self.check_references(n, &vr, access, false)? {
+            let unknown = (0..n)
+                .filter(|&k| {
+                    matches!(self.lookup(vr(k), access).map(|v| v.source),
+                        Ok(Source::Output(i)) if self.outputs_known & (1 << i) == 0)
+                })
+                .count();
+            if unknown >= ALL_OUTPUTS_AT_ONCE {
+                self.all_outputs()?;
+            }
             // An output asked for that is not finite (an input so large that the response
             // overflows) is an error that names it, before any value is written.
             for k in 0..n {
@@ -430,6 +442,19 @@ impl Instance {
     fn forget_outputs(&mut self) {
         self.outputs_known = 0;
         self.output_inputs = None;
+    }
+
+    /// Makes every output current: one product of all the rows, cheaper than row by row
+    /// when many are read (the same values, bit for bit: `selected_output` is the same sum).
+    fn all_outputs(&mut self) -> Result<(), CallError> {
+        if let Some(run) = &self.data.run {
+            run.simulator
+                .outputs_into(&self.data.inputs, &mut self.outputs);
+            self.outputs_known = u64::MAX;
+            Ok(())
+        } else {
+            self.current_output(0)
+        }
     }
 
     /// Makes output `i` current at the current time with the current inputs (direct

@@ -164,10 +164,17 @@ fn every_endpoint_answers() {
         } else {
             &id
         };
+        // the transfer functions take their required input and output in the query
+        let query = if path == "/v1/model/frf" {
+            "?input=road_both&output=a_cab"
+        } else {
+            ""
+        };
         let concrete = path
             .replace("{id}", id)
             .replace("{name}", RANDOM_ROAD)
-            .replace("{file}", file);
+            .replace("{file}", file)
+            + query;
         for method in operations.as_object().unwrap().keys() {
             if method == "get" {
                 let answer = client.get(&concrete);
