@@ -201,7 +201,10 @@ fn plots_and_the_csv_are_the_same_from_their_parts_and_from_the_whole_result() {
     };
     // What an older agrivib left: the result without its parts.
     let parts = remove_parts(&dir.0, &id);
-    assert_eq!(parts, 5, "four plots and the CSV");
+    assert_eq!(
+        parts, 6,
+        "four plots, the CSV and the key metrics a batch summary reads"
+    );
     let server = Server::start(&dir.0, &[]);
     assert_eq!(served(&server.client(), &id), from_parts);
 }
