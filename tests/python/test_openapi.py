@@ -379,6 +379,15 @@ WRONG_BATCHES = [
 ]
 
 
+def with_context(error):
+    """The error and, for an anyOf or oneOf (a sweep is one field or a list of them), the
+    errors of each of its options, recursively: the option that the body meant names the
+    reason."""
+    yield error
+    for sub in error.context or ():
+        yield from with_context(sub)
+
+
 def assert_rejected(schemas: Schemas, component: str, file: str, body, branch: str,
                     json_path: str, keyword: str) -> None:
     for where, validator, branches in request_validators(schemas, component, file):
@@ -386,7 +395,8 @@ def assert_rejected(schemas: Schemas, component: str, file: str, body, branch: s
         assert not any(option.is_valid(body) for _, option in branches), where
         (_, intended), = [(ref, option) for ref, option in branches
                           if ref.endswith("/" + branch)]
-        reasons = [(error.json_path, error.validator) for error in intended.iter_errors(body)]
+        reasons = [(e.json_path, e.validator)
+                   for error in intended.iter_errors(body) for e in with_context(error)]
         assert (json_path, keyword) in reasons, \
             f"{where}: {branch} rejects {body} for {reasons}, not ({json_path}, {keyword})"
 
