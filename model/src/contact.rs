@@ -486,14 +486,7 @@ impl ContactSimulator {
     /// At rest in static equilibrium at time 0, every tyre with a positive static load on the
     /// road.
     pub fn new(model: Arc<Model>) -> Self {
-        let s = &model.sources.to_inputs;
-        let on = |j: usize| {
-            s.column(j)
-                .iter()
-                .chain(s.column(j + 1).iter())
-                .any(|v| *v != 0.0)
-        };
-        let tones_on = [on(0), on(2)];
+        let tones_on = crate::simulation::tones_on(&model);
         let mut omega_max = model
             .space
             .a
