@@ -609,13 +609,7 @@ impl ContactSimulator {
                 }
             }
         }
-        let n = if h == self.substeps.0 {
-            self.substeps.1
-        } else {
-            let n = self.model.substeps(h);
-            self.substeps = (h, n);
-            n
-        };
+        let n = crate::simulation::substep_count_kept(&self.model, &mut self.substeps, h);
         let dt = h / n as f64;
         let per_dt = 1.0 / dt;
         let start = self.time;

@@ -245,14 +245,7 @@ impl Simulator {
                 }
             }
         }
-        // The sub-step count of the last step length, kept: it needs a division and a ceil.
-        let n = if h == self.substeps.0 {
-            self.substeps.1
-        } else {
-            let n = self.model.substeps(h);
-            self.substeps = (h, n);
-            n
-        };
+        let n = substep_count_kept(&self.model, &mut self.substeps, h);
         let dt = h / n as f64;
         let per_dt = 1.0 / dt;
         let start = self.time;
@@ -354,6 +347,16 @@ pub(crate) fn substep_inputs(
         }
     }
     (u0, du)
+}
+
+/// The sub-step count of step length `h` (`Model::substeps`), kept in `kept` with its length
+/// for the next step of the same length: it needs a division and a ceil.
+#[inline]
+pub(crate) fn substep_count_kept(model: &Model, kept: &mut (f64, usize), h: f64) -> usize {
+    if h != kept.0 {
+        *kept = (h, model.substeps(h));
+    }
+    kept.1
 }
 
 /// Whether the engine tone and the motor tone reach any input (their columns of the sources'

@@ -341,13 +341,7 @@ impl Sampled for LinearSampler {
         if !(h > 0.0 && h <= super::MAX_STEP) {
             return Err(StepError::BadStep(h));
         }
-        let n = if h == self.substeps.0 {
-            self.substeps.1
-        } else {
-            let n = self.model.substeps(h);
-            self.substeps = (h, n);
-            n
-        };
+        let n = super::substep_count_kept(&self.model, &mut self.substeps, h);
         let dt = h / n as f64;
         let per_dt = 1.0 / dt;
         let start = self.time;
