@@ -4,10 +4,11 @@ use std::f64::consts::PI;
 
 use std::sync::Arc;
 
+use super::buffers;
 use super::check_sample_rate;
 use super::fft::{self, fast_fft_length};
 use super::long_transform::{LongTransform, LONG_TRANSFORM_POINTS};
-use super::stats::mtvv_of;
+use super::stats::RunningMeanSquare;
 use num_complex::Complex64;
 use rustfft::Fft;
 
@@ -230,7 +231,7 @@ impl Transform {
     /// The complex transform of a pair, for transforms of `len` points.
     fn pair(len: usize) -> Transform {
         let fft = fft::forward(len);
-        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let scratch = buffers::zeros(fft.get_inplace_scratch_len());
         Transform::Pair { fft, scratch }
     }
 }
@@ -245,6 +246,7 @@ impl Weigher {
             Some(long) => Transform::Long(long),
             None => Transform::pair(len),
         };
+        let long = matches!(transform, Transform::Long(_));
         Weigher {
             n,
             len,
@@ -252,7 +254,8 @@ impl Weigher {
             weights: (len / 2 < fft::WEIGHT_CACHE_BINS)
                 .then(|| fft::wk_half_spectrum(len, sample_rate_hz)),
             sample_rate_hz,
-            buffer: Vec::new(),
+            // the long transform sizes its own buffer (and is not pooled on the way in)
+            buffer: if long { Vec::new() } else { buffers::take(len) },
         }
     }
 
@@ -414,6 +417,16 @@ impl Weigher {
         let of =
             |second: bool, scale: f64| measures_of(|| self.weighted(second, scale), sample_rate_hz);
         Some((of(false, scale_a), b.map(|_| of(true, scale_b))))
+    }
+}
+
+impl Drop for Weigher {
+    /// The buffers go back to the thread's pool for the next job's transforms.
+    fn drop(&mut self) {
+        buffers::give(std::mem::take(&mut self.buffer));
+        if let Transform::Pair { scratch, .. } = &mut self.transform {
+            buffers::give(std::mem::take(scratch));
+        }
     }
 }
 
@@ -627,17 +640,27 @@ pub fn comfort_many_until(
 /// The comfort measures of the weighted samples `weighted()` yields (each call a fresh pass
 /// over the same samples): the arithmetic of `rms`, `vdv` and `mtvv` on them.
 fn measures_of<I: Iterator<Item = f64>>(weighted: impl Fn() -> I, sample_rate_hz: f64) -> Comfort {
-    let n = weighted().count();
+    // One pass over the weighted samples (each is computed from the buffer as it is read);
+    // every sum in the samples' order, as `rms`, `vdv`, `mtvv` and `max_abs` add them.
+    let (mut n, mut squares, mut fourths, mut peak) = (0usize, 0.0, 0.0, 0.0f64);
+    let mut running = RunningMeanSquare::new(sample_rate_hz);
+    for v in weighted() {
+        n += 1;
+        squares += v * v;
+        fourths += (v * v) * (v * v);
+        running.push(v);
+        peak = peak.max(v.abs());
+    }
     let weighted_rms = if n == 0 {
         0.0
     } else {
-        (weighted().map(|v| v * v).sum::<f64>() / n as f64).sqrt()
+        (squares / n as f64).sqrt()
     };
     Comfort {
         weighted_rms,
-        vdv: (weighted().map(|v| (v * v) * (v * v)).sum::<f64>() / sample_rate_hz).powf(0.25),
-        mtvv: mtvv_of(weighted(), sample_rate_hz),
-        peak: weighted().fold(0.0, |m: f64, v| m.max(v.abs())),
+        vdv: (fourths / sample_rate_hz).powf(0.25),
+        mtvv: running.mtvv(),
+        peak,
         reaction: comfort_reaction(weighted_rms),
     }
 }
