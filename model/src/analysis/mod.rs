@@ -9,9 +9,11 @@
 //! [`stats`] (RMS, VDV, MTVV), [`welch`] (PSD, band power), [`peaks`], [`weighting`] (Wk and
 //! the comfort measures), [`iso2631`] (the assessment: governing method, comfort, health), [`octave`] (1/3-octave
 //! band spectra) and
-//! [`fft`] (the FFT plans and Wk weights shared by all of them), [`long_transform`] (the real
+//! [`fft`] (the FFT plans and Wk weights shared by all of them), [`buffers`] (the work
+//! buffers each thread keeps between analyses), [`long_transform`] (the real
 //! transform of a long record in one buffer, which bounds the memory of the long ones).
 
+pub mod buffers;
 pub mod decimate;
 pub mod fft;
 pub mod iso2631;
@@ -23,7 +25,9 @@ pub mod weighting;
 pub mod welch;
 
 pub use iso2631::{assess, Iso2631Assessment, WeightedMeasures};
-pub use octave::{third_octave_of_lines, third_octave_spectrum, ThirdOctaveSpectrum};
+pub use octave::{
+    third_octave_of_lines, third_octave_spectra, third_octave_spectrum, ThirdOctaveSpectrum,
+};
 pub use peaks::*;
 pub use stats::*;
 pub use weighting::*;

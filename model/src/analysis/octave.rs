@@ -20,6 +20,7 @@
 //! transform of the record in one buffer of `L/2` complex points
 //! ([`super::long_transform`]): the same bins to rounding, summed in the buffer's order.
 
+use super::buffers;
 use super::fft::{self, fast_fft_length};
 use super::long_transform::{LongTransform, LONG_TRANSFORM_POINTS};
 use super::wk_weighting;
@@ -107,6 +108,8 @@ struct BandSums {
     plain: Vec<f64>,
     weighted_power: Vec<f64>,
     weighted: bool,
+    /// the band [`Self::first_above`] found for the last line
+    last: usize,
 }
 
 impl BandSums {
@@ -117,14 +120,34 @@ impl BandSums {
             weighted_power: vec![0.0; bands.len()],
             bands,
             weighted,
+            last: 0,
         }
+    }
+
+    /// The first band whose upper edge lies above `f` (`bands.len()` if none), as
+    /// `partition_point` finds it, but starting from the last line's band: a periodogram's
+    /// lines ascend, so the answer is that band or one a few steps on (a compare or two a
+    /// line instead of a binary search); lines in any other order take the binary search.
+    fn first_above(&mut self, f: f64) -> usize {
+        let bands = &self.bands;
+        let above = |b: usize| b == bands.len() || bands[b].3 > f;
+        let mut b = self.last;
+        if b == 0 || bands[b - 1].3 <= f {
+            while !above(b) {
+                b += 1;
+            }
+        } else {
+            b = bands.partition_point(|&(_, _, _, hi)| hi <= f);
+        }
+        self.last = b;
+        b
     }
 
     /// Adds the power `p` (unit²) of the line at `f` Hz to its band, if it has one.
     fn add(&mut self, f: f64, p: f64) {
         // the band holding f, lower ≤ f < upper: the bands ascend, so the first band whose
-        // upper edge lies above f is the only candidate (a binary search, not a scan per line)
-        let b = self.bands.partition_point(|&(_, _, _, hi)| hi <= f);
+        // upper edge lies above f is the only candidate
+        let b = self.first_above(f);
         if self
             .bands
             .get(b)
@@ -234,9 +257,196 @@ pub fn third_octave_spectrum(
     }
 }
 
+/// [`third_octave_spectrum`] of each record, weighted where `weighted[i]`, two records of
+/// the same length to one complex transform: the first record about its mean as the real
+/// part, the second as the imaginary part, each scaled by a power of two (exactly) to an
+/// amplitude near 1 so that a large record does not bury a small one in its rounding. Bin k
+/// of each record is split from the pair's bins k and L − k (`A_k = (Z_k + conj Z_(L−k)) / 2`,
+/// `B_k = (Z_k − conj Z_(L−k)) / 2i`), the same lines to rounding (~1e-16 of the record's
+/// largest bin) at half the transforms. A lone record of its length, an empty one and one
+/// of the long transform's lengths go alone through [`third_octave_spectrum`].
+pub fn third_octave_spectra(
+    records: &[&[f64]],
+    sample_rate_hz: f64,
+    weighted: &[bool],
+) -> Vec<ThirdOctaveSpectrum> {
+    assert_eq!(records.len(), weighted.len(), "a weighting flag a record");
+    let mut out: Vec<Option<ThirdOctaveSpectrum>> = vec![None; records.len()];
+    let mut buffer = buffers::take(0);
+    for a in 0..records.len() {
+        if out[a].is_some() {
+            continue;
+        }
+        let n = records[a].len();
+        let pairs_well = n > 0 && fast_fft_length(n) <= LONG_TRANSFORM_POINTS;
+        let b = (a + 1..records.len())
+            .find(|&b| pairs_well && out[b].is_none() && records[b].len() == n);
+        match b {
+            Some(b) => {
+                let (sa, sb) = pair_spectra(
+                    [records[a], records[b]],
+                    sample_rate_hz,
+                    [weighted[a], weighted[b]],
+                    &mut buffer,
+                );
+                out[a] = Some(sa);
+                out[b] = Some(sb);
+            }
+            None => {
+                out[a] = Some(third_octave_spectrum(
+                    records[a],
+                    sample_rate_hz,
+                    weighted[a],
+                ))
+            }
+        }
+    }
+    buffers::give(buffer);
+    out.into_iter().flatten().collect()
+}
+
+/// The mean of `x` and the power of two at or above its largest distance from it (1 for a
+/// constant record): dividing by it is exact.
+fn mean_and_scale(x: &[f64]) -> (f64, f64) {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let m = x.iter().fold(0.0f64, |m, v| m.max((v - mean).abs()));
+    if m == 0.0 || !m.is_finite() {
+        return (mean, 1.0);
+    }
+    (
+        mean,
+        2f64.powi(m.log2().ceil().clamp(-1000.0, 1000.0) as i32),
+    )
+}
+
+/// The spectra of two records of one length `n` (≥ 1, transform length at most
+/// [`LONG_TRANSFORM_POINTS`]) from one complex transform in `buffer`.
+fn pair_spectra(
+    records: [&[f64]; 2],
+    sample_rate_hz: f64,
+    weighted: [bool; 2],
+    buffer: &mut Vec<Complex64>,
+) -> (ThirdOctaveSpectrum, ThirdOctaveSpectrum) {
+    let [a, b] = records;
+    let n = a.len();
+    let len = fast_fft_length(n);
+    let ((mean_a, scale_a), (mean_b, scale_b)) = (mean_and_scale(a), mean_and_scale(b));
+    let (inv_a, inv_b) = (1.0 / scale_a, 1.0 / scale_b);
+    buffer.clear();
+    buffer.reserve_exact(len);
+    buffer.extend(
+        a.iter()
+            .zip(b)
+            .map(|(&p, &q)| Complex64::new((p - mean_a) * inv_a, (q - mean_b) * inv_b)),
+    );
+    buffer.resize(len, Complex64::new(0.0, 0.0));
+    let forward = fft::forward(len);
+    let mut scratch = buffers::zeros(forward.get_inplace_scratch_len());
+    forward.process_with_scratch(buffer, &mut scratch);
+    buffers::give(scratch);
+    // |X_k|² = |A_k|² scale², and the periodogram's 1 / (n L); the quarter of the split
+    let (norm_a, norm_b) = (
+        scale_a * scale_a * 0.25 / (n as f64 * len as f64),
+        scale_b * scale_b * 0.25 / (n as f64 * len as f64),
+    );
+    let mut sums_a = BandSums::new(sample_rate_hz, weighted[0]);
+    let mut sums_b = BandSums::new(sample_rate_hz, weighted[1]);
+    for k in 0..=len / 2 {
+        let (z, m) = (buffer[k], buffer[(len - k) % len]);
+        let f = k as f64 * sample_rate_hz / len as f64;
+        let c = one_sided(k, len);
+        let a2 = (z.re + m.re) * (z.re + m.re) + (z.im - m.im) * (z.im - m.im);
+        let b2 = (z.re - m.re) * (z.re - m.re) + (z.im + m.im) * (z.im + m.im);
+        sums_a.add(f, c * a2 * norm_a);
+        sums_b.add(f, c * b2 * norm_b);
+    }
+    (sums_a.spectrum(), sums_b.spectrum())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
+
+    /// `a` and `b` agree band by band to `tolerance` of the largest band (plain and weighted).
+    fn assert_bands_agree(a: &ThirdOctaveSpectrum, b: &ThirdOctaveSpectrum, tolerance: f64) {
+        assert_eq!(a.mid_hz, b.mid_hz);
+        let pairs = [
+            (a.power.clone(), b.power.clone()),
+            (
+                a.weighted_power.clone().unwrap_or_default(),
+                b.weighted_power.clone().unwrap_or_default(),
+            ),
+        ];
+        for (pa, pb) in pairs {
+            assert_eq!(pa.len(), pb.len());
+            let largest = pa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (band, (x, y)) in pa.iter().zip(&pb).enumerate() {
+                assert!(
+                    (x - y).abs() <= tolerance * largest,
+                    "band {band}: {x} against {y} (largest {largest})"
+                );
+            }
+        }
+        assert!((a.total_power - b.total_power).abs() <= tolerance * a.total_power);
+    }
+
+    #[test]
+    fn two_records_to_a_transform_give_each_record_s_own_bands() {
+        // records of very different size and offset (an acceleration, a tyre load about its
+        // static value, a displacement), two of a length of their own, one alone at the end;
+        // 40 s at 256 Hz is a fast length, 10 241 and 10 239 samples pad
+        let fs = 256.0;
+        let wave = |n: usize, f1: f64, f2: f64, amplitude: f64, offset: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 / fs;
+                    offset
+                        + amplitude
+                            * ((2.0 * PI * f1 * t).sin()
+                                + 0.01 * (2.0 * PI * f2 * t + 0.3).cos()
+                                + 1e-4 * ((i * 7919 % 101) as f64 - 50.0))
+                })
+                .collect()
+        };
+        let records = [
+            wave(10_240, 1.7, 37.0, 1.5, 0.0),
+            wave(10_241, 2.3, 11.0, 1.0, 0.2),
+            wave(10_240, 8.0, 0.6, 2e3, 4e4),
+            wave(10_240, 0.9, 60.0, 1e-3, -0.05),
+            wave(10_241, 3.1, 70.0, 0.4, 0.0),
+            wave(10_239, 5.0, 20.0, 1.0, 0.0),
+        ];
+        let refs: Vec<&[f64]> = records.iter().map(Vec::as_slice).collect();
+        let weighted = [true, true, false, false, true, true];
+        let spectra = third_octave_spectra(&refs, fs, &weighted);
+        assert_eq!(spectra.len(), records.len());
+        for ((x, &w), paired) in refs.iter().zip(&weighted).zip(&spectra) {
+            let alone = third_octave_spectrum(x, fs, w);
+            assert_eq!(paired.weighted_power.is_some(), w);
+            assert_bands_agree(&alone, paired, 1e-12);
+        }
+        // the last one of its length went alone: the same bits
+        assert_eq!(spectra[5], third_octave_spectrum(refs[5], fs, true));
+    }
+
+    #[test]
+    fn the_band_from_the_last_line_is_the_binary_search_band() {
+        // ascending lines (a periodogram's), then descending, jumping and repeated ones,
+        // edges exactly, and lines below the first and above the last band
+        let mut sums = BandSums::new(2560.0, true);
+        let edges: Vec<f64> = sums.bands.iter().flat_map(|b| [b.2, b.3]).collect();
+        let mut lines: Vec<f64> = (0..20_000).map(|k| k as f64 * 0.0061).collect();
+        lines.extend((0..500).rev().map(|k| k as f64 * 0.37));
+        lines.extend((0..997).map(|k| ((k * 7919) % 997) as f64 * 0.1));
+        lines.extend(&edges);
+        lines.extend(edges.iter().rev());
+        lines.extend([0.0, 0.0, 1e6, 0.3, 1e6, 89.0, 89.0, -1.0]);
+        for f in lines {
+            let expected = sums.bands.partition_point(|&(_, _, _, hi)| hi <= f);
+            assert_eq!(sums.first_above(f), expected, "at {f} Hz");
+        }
+    }
 
     #[test]
     fn the_bands_are_iec_61260_base_ten_from_0_5_to_80_hz() {
