@@ -1,10 +1,11 @@
 //! The Welch power spectral density and band powers.
 
 use std::f64::consts::PI;
+use std::sync::{Arc, Mutex};
 
 use num_complex::Complex64;
 
-use super::{check_finite, check_sample_rate, fft, AnalysisError};
+use super::{buffers, check_finite, check_sample_rate, fft, AnalysisError};
 
 /// Settings of a Welch PSD estimate.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -98,6 +99,27 @@ pub(super) fn hann_periodic(n: usize) -> Vec<f64> {
     (0..n)
         .map(|k| 0.5 - 0.5 * (2.0 * PI * k as f64 / n as f64).cos())
         .collect()
+}
+
+/// Longest window [`shared_hann`] keeps (8 bytes a point: 512 KiB), the segments of up to
+/// 25 s at 2560 Hz; longer ones are evaluated per call.
+const SHARED_HANN_POINTS: usize = 1 << 16;
+
+/// [`hann_periodic`] of `n` points, the last length asked for kept for the next estimate
+/// (the same values: a cosine a point is about 0.5 ms of a 32 768-point window, a sixth of
+/// the estimate of a 60 s job's four records).
+fn shared_hann(n: usize) -> Arc<[f64]> {
+    static LAST: Mutex<Option<Arc<[f64]>>> = Mutex::new(None);
+    if n > SHARED_HANN_POINTS {
+        return hann_periodic(n).into();
+    }
+    let mut last = LAST.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(w) = last.as_ref().filter(|w| w.len() == n) {
+        return w.clone();
+    }
+    let w: Arc<[f64]> = hann_periodic(n).into();
+    *last = Some(w.clone());
+    w
 }
 
 /// Welch PSD with the conventions of `scipy.signal.welch(x, fs, window='hann', nperseg,
@@ -207,15 +229,16 @@ pub fn welch_psd_many_until(
         check_finite(x)?;
     }
     let step = n - settings.overlap;
-    let window = hann_periodic(n);
+    let window = shared_hann(n);
+    let window = &window[..];
     let window_power: f64 = window.iter().map(|w| w * w).sum();
     let fft = fft::forward(n);
-    let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+    let mut scratch = buffers::zeros(fft.get_inplace_scratch_len());
     let bins = n / 2 + 1;
     let frequency_hz: Vec<f64> = (0..bins)
         .map(|k| k as f64 * settings.sample_rate_hz / n as f64)
         .collect();
-    let mut buffer = vec![Complex64::new(0.0, 0.0); n];
+    let mut buffer = buffers::zeros(n);
     let mut out = Vec::with_capacity(records.len());
     let transforms: usize = records
         .chunks(2)
@@ -249,17 +272,17 @@ pub fn welch_psd_many_until(
             let (inv_a, inv_b) = (1.0 / scales[0], scales.get(1).map_or(1.0, |s| 1.0 / s));
             match (a, b) {
                 (Some((xa, ma)), Some((xb, mb))) => {
-                    for (((z, &va), &vb), &w) in buffer.iter_mut().zip(xa).zip(xb).zip(&window) {
+                    for (((z, &va), &vb), &w) in buffer.iter_mut().zip(xa).zip(xb).zip(window) {
                         *z = Complex64::new((va - ma) * w * inv_a, (vb - mb) * w * inv_b);
                     }
                 }
                 (Some((x, m)), None) => {
-                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(&window) {
+                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(window) {
                         *z = Complex64::new((v - m) * w * inv_a, 0.0);
                     }
                 }
                 (None, Some((x, m))) => {
-                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(&window) {
+                    for ((z, &v), &w) in buffer.iter_mut().zip(x).zip(window) {
                         *z = Complex64::new(0.0, (v - m) * w * inv_b);
                     }
                 }
@@ -317,6 +340,9 @@ pub fn welch_psd_many_until(
             });
         }
     }
+    // for the next estimate (a cancelled one just frees them)
+    buffers::give(buffer);
+    buffers::give(scratch);
     if !progress(1.0) {
         return Ok(None);
     }
