@@ -31,7 +31,7 @@ use crate::seat::{seat_result, SeatResult, FLOOR_CHANNEL, SEAT_CHANNEL};
 use crate::series::time_series;
 use agrivib_model::analysis::{
     assess, band_power, comfort_many_until, comfort_reaction, crest_factor, max_abs, psd_peaks,
-    rms, third_octave_of_lines, third_octave_spectrum, welch_psd_many_until, wk_weighting, Psd,
+    rms, third_octave_of_lines, third_octave_spectra, welch_psd_many_until, wk_weighting, Psd,
     ThirdOctaveSpectrum, WeightedMeasures, WelchSettings,
 };
 use agrivib_model::lift_off::LiftOffTally;
@@ -410,7 +410,8 @@ fn lift_off(s: &Scenario, t: &LiftOffTally, static_loads: &[f64; 6]) -> LiftOff 
 /// The statistics, comfort measures, PSD and peaks of each history after the settle time
 /// (`records`, with their `units`), in their order. The PSDs are estimated two records to a
 /// transform (`welch_psd_many`) and the acceleration channels weighted two to a transform
-/// (`comfort_many`), with the plans and Wk weights the process shares. `progress(fraction of
+/// (`comfort_many`), the one-third-octave spectra two records to a transform
+/// (`third_octave_spectra`), with the plans and Wk weights the process shares. `progress(fraction of
 /// the analysis)` is asked after every ~65 536 points of transform and between the channels'
 /// statistics; a `false` cancels.
 fn analyse_records(
@@ -443,6 +444,9 @@ fn analyse_records(
         comfort_many_until(&accelerations, fs, &mut |f| progress(WELCH + WEIGHTING * f))
             .ok_or(RunError::Cancelled)?
             .into_iter();
+    // two records to a transform, as the PSDs
+    let weighted: Vec<bool> = units.iter().map(|unit| is_acceleration(unit)).collect();
+    let mut third_octaves = third_octave_spectra(records, fs, &weighted).into_iter();
     let mut results = Vec::with_capacity(records.len());
     for (n, ((x, unit), psd)) in records.iter().zip(units).zip(psds).enumerate() {
         let segments = (x.len() - segment_length) / (segment_length - overlap) + 1;
@@ -486,7 +490,7 @@ fn analyse_records(
             peaks: peaks(&psd),
             tones: None,
             iso2631,
-            third_octave: Some(third_octave_spectrum(x, fs, is_acceleration(unit))),
+            third_octave: third_octaves.next(),
         });
         let statistics = (n + 1) as f64 / records.len() as f64;
         if !progress(WELCH + WEIGHTING + (1.0 - WELCH - WEIGHTING) * statistics) {
