@@ -421,11 +421,14 @@ impl Weigher {
 }
 
 impl Drop for Weigher {
-    /// The buffers go back to the thread's pool for the next job's transforms.
+    /// The pair transform's buffers go back to the thread's pool for the next job's
+    /// transforms. The long transform's buffer is freed: it is the largest block of the
+    /// longest jobs, and kept it would stand beside the third-octave transform that follows
+    /// (the peak memory of the 600 s job).
     fn drop(&mut self) {
-        buffers::give(std::mem::take(&mut self.buffer));
         if let Transform::Pair { scratch, .. } = &mut self.transform {
             buffers::give(std::mem::take(scratch));
+            buffers::give(std::mem::take(&mut self.buffer));
         }
     }
 }
