@@ -51,9 +51,11 @@
 //! # Evaluation
 //!
 //! Not a sum of 46 000 sines per sample: each track is evaluated once on the grid
-//! `s_j = j Δs`, [`ROAD_GRID_STEP`] Δs = 1/32 m, j = 0 .. N, N = 16384 / Δs = 524288, by two
-//! inverse FFTs: spectrum `A_k e^{iθ_k}` at bin k gives `q(s_j)` as the imaginary part, spectrum
-//! `2π n_k A_k e^{iθ_k}` gives `dq/ds(s_j)` (the exact derivative of the sum) as the real part.
+//! `s_j = j Δs`, [`ROAD_GRID_STEP`] Δs = 1/32 m, j = 0 .. N, N = 16384 / Δs = 524288, by one
+//! inverse DFT of N points a track: spectrum `A_k e^{iθ_k}` at bin k gives `q(s_j)` as the
+//! imaginary part, spectrum `2π n_k A_k e^{iθ_k}` gives `dq/ds(s_j)` (the exact derivative of
+//! the sum) as the real part, and the two real results are carried by one transform as
+//! `q + i dq/ds` (its spectrum Hermitian in each part, bins `±k`).
 //! Between nodes the height is the cubic Hermite interpolant of `q` and `dq/ds` at the two
 //! nodes, and the slope returned is the derivative of that cubic, so slope is the exact
 //! derivative of the height returned (the road velocity `u dq/ds` is consistent with the
@@ -71,11 +73,17 @@
 //!
 //! On the grid the values are the harmonic sum to rounding (~1e-15 of the RMS); `sin`, `cos`
 //! and the FFT may round differently on another platform, so profiles there agree to that
-//! level, not bit for bit. Building a road takes two inverse FFTs of 524288 points (one a
-//! track, its height and slope as the real and imaginary parts; the plan is the process's
-//! shared one) and stores 2 complex arrays of N values (16 MB); a [`Road`] holds its profile
-//! in an `Arc`, so roads of the same [`RoadProfileKey`] can share one (the scenario engine's
-//! cache does).
+//! level, not bit for bit. The spectrum is nonzero only in the bins `-k_max ..= k_max`
+//! (k_max = 46366 with the default band, under N/8), so each track's inverse DFT is computed
+//! pruned: with `M` the smallest power of two of at least `2 k_max + 1` bins (131072 for the
+//! default band) and `P = N / M`, output `j = b + P m` is `Σ_k (Z_k e^{2πi k b / N}) e^{2πi k
+//! m / M}`, so the bins times their twiddles, folded to `k mod M`, give outputs `b, b + P, …`
+//! by one inverse FFT of M points, P of them a track (4 of 131072 for the default band, in
+//! place of one of 524288, with a plan of 2 MiB planned for the build and dropped after it).
+//! The same sums as the full transform in another order, equal to rounding (tested against
+//! it to 1e-13 of the largest output). A profile stores 2 complex arrays of N values (16 MB);
+//! a [`Road`] holds its profile in an `Arc`, so roads of the same [`RoadProfileKey`] can
+//! share one (the scenario engine's cache does).
 //!
 //! # Blocks
 //!
@@ -95,6 +103,7 @@ use crate::Parameters;
 
 mod block;
 mod harmonics;
+mod pruned;
 #[cfg(test)]
 mod tests;
 mod track;
@@ -191,7 +200,7 @@ impl RoadProfileKey {
         })
     }
 
-    /// The profile of the key, built afresh (two FFTs of [`ROAD_GRID_POINTS`], 16 MB).
+    /// The profile of the key, built afresh (the pruned inverse DFTs of the module doc, 16 MB).
     pub fn build(&self) -> RandomRoad {
         RandomRoad::seen_through(
             self.grade_code,

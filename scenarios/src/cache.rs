@@ -1,5 +1,5 @@
 //! The process-wide cache of random road profiles: a profile (the height and slope grids of
-//! both tracks, two FFTs of 524 288 points to build) depends only on its
+//! both tracks, the pruned inverse DFTs of `agrivib_model::road` to build) depends only on its
 //! [`RoadProfileKey`] (grade, seed and band; not the speed, the grids are in road
 //! coordinates), so every run with the key after the first reads the same grids. Bounded:
 //! at most [`ROAD_CACHE_PROFILES`] profiles of 16 MiB each (64 MiB), the least recently used

@@ -4,10 +4,8 @@
 use std::fmt;
 
 use num_complex::Complex64;
-use rustfft::Fft;
 
-use crate::analysis::fft;
-
+use super::pruned::PrunedInverse;
 use super::{grade_gq_n0, patch_factor, Harmonics, ROAD_GRID_POINTS, ROAD_GRID_STEP};
 
 /// One track of the random profile, evaluated on the grid and interpolated between nodes.
@@ -31,46 +29,41 @@ impl fmt::Debug for RoadTrack {
 impl RoadTrack {
     /// The track with the harmonics' amplitudes, each times its contact-patch factor
     /// [`patch_factor`]`(n_k, contact_length)` (1 for a point contact), and these phases (rad,
-    /// one per harmonic), transformed by `fft` (the inverse FFT of [`ROAD_GRID_POINTS`]) with
-    /// `scratch` (its in-place scratch, shared by the tracks of a profile).
+    /// one per harmonic), by the pruned inverse DFT `pruned` with `buffer` (its `M` points)
+    /// and `scratch` (both shared by the tracks of a profile).
     fn from_harmonics(
         harmonics: &Harmonics,
         phase: &[f64],
         contact_length: f64,
-        fft: &dyn Fft<f64>,
-        scratch: &mut [Complex64],
+        pruned: &mut PrunedInverse,
     ) -> Self {
-        let mut grid = vec![Complex64::new(0.0, 0.0); ROAD_GRID_POINTS];
         // Height and slope are both real, so one inverse DFT carries both: with X_k = A_k e^{iθ_k},
         // the Hermitian spectrum H_k = X_k / 2i, H_{N-k} = conj(H_k) transforms to
         // Σ A_k sin(2π n_k s + θ_k), and S_k = π n_k X_k, S_{N-k} = conj(S_k) to
         // Σ 2π n_k A_k cos(2π n_k s + θ_k) = dq/ds; H + iS then transforms to q + i dq/ds.
         // (The unnormalised inverse DFT is Σ_k Z_k e^{i 2π k j / N}, and k j / N = n_k s_j.)
         let i = Complex64::new(0.0, 1.0);
-        for (index, ((&n, &a), &theta)) in harmonics
+        let spectrum: Vec<(Complex64, Complex64)> = harmonics
             .n
             .iter()
             .zip(&harmonics.amplitude)
             .zip(phase)
-            .enumerate()
-        {
-            // The point contact keeps the amplitude untouched (bit for bit).
-            let a = if contact_length > 0.0 {
-                a * patch_factor(n, contact_length)
-            } else {
-                a
-            };
-            let x = Complex64::from_polar(a, theta);
-            let h = x / (2.0 * i);
-            let s = x * (std::f64::consts::PI * n);
-            let k = harmonics.k_min + index;
-            grid[k] += h + i * s;
-            grid[ROAD_GRID_POINTS - k] += h.conj() + i * s.conj();
+            .map(|((&n, &a), &theta)| {
+                // The point contact keeps the amplitude untouched (bit for bit).
+                let a = if contact_length > 0.0 {
+                    a * patch_factor(n, contact_length)
+                } else {
+                    a
+                };
+                let x = Complex64::from_polar(a, theta);
+                let h = x / (2.0 * i);
+                let s = x * (std::f64::consts::PI * n);
+                (h + i * s, h.conj() + i * s.conj())
+            })
+            .collect();
+        RoadTrack {
+            grid: pruned.transform(harmonics.k_min, &spectrum),
         }
-        // Transformed where it stands: the spectrum's buffer becomes the grid, q in the real
-        // parts and dq/ds in the imaginary ones (no copy, no second 8 MiB array).
-        fft.process_with_scratch(&mut grid, scratch);
-        RoadTrack { grid }
     }
 
     /// Height `q(s)` (m) and slope `dq/ds` (m/m) at road coordinate s (m; any real s: the
@@ -164,14 +157,14 @@ impl RandomRoad {
 
     /// The profile of given harmonics averaged over a contact patch of length ℓ, m.
     ///
-    /// Two inverse FFTs of [`ROAD_GRID_POINTS`], with the plan the process shares
-    /// ([`crate::analysis::fft::inverse`]: planning one afresh costs about as much as a
-    /// transform) and one scratch buffer for both tracks.
+    /// The pruned inverse DFT of [`PrunedInverse`] for each track: its plan of `M` points
+    /// (131 072 for the default band) is planned here and dropped with the buffers, so the
+    /// profile holds nothing but its grids.
     pub fn from_harmonics_seen_through(harmonics: &Harmonics, contact_length: f64) -> RandomRoad {
-        let fft = fft::inverse(ROAD_GRID_POINTS);
-        let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let k_max = (harmonics.k_min + harmonics.n.len()).saturating_sub(1);
+        let mut pruned = PrunedInverse::new(k_max);
         let mut track = |phase: &[f64]| -> RoadTrack {
-            RoadTrack::from_harmonics(harmonics, phase, contact_length, &*fft, &mut scratch)
+            RoadTrack::from_harmonics(harmonics, phase, contact_length, &mut pruned)
         };
         RandomRoad {
             left: track(&harmonics.phase_left),
