@@ -108,7 +108,10 @@ pub fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Serve(options) => serve(options).map_err(Failure::from),
         Command::Worker(options) => work(options).map_err(Failure::from),
-        Command::Run(options) => run_command(&options),
+        Command::Run(options) => {
+            keep_freed_memory();
+            run_command(&options)
+        }
         Command::Scenarios => {
             list_presets();
             Ok(())
@@ -125,6 +128,21 @@ pub fn main() -> ExitCode {
             eprintln!("agrivib: {:#}", f.error);
             ExitCode::from(f.status)
         }
+    }
+}
+
+/// For `agrivib run`, a process that runs one job and exits: glibc's malloc is told to keep
+/// the memory a job frees (up to its 32 MiB mmap limit a block, and no trimming of the heap),
+/// so that the next buffer of the job reuses pages already mapped instead of faulting in fresh
+/// zeroed ones (the run's transforms and histories free and allocate megabytes in turn: a
+/// fresh page costs a fault and its zeroing). The process's peak resident set is its live
+/// memory as before plus what fragmentation leaves unused; the server keeps glibc's defaults.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before any thread is started.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
     }
 }
 
