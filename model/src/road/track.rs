@@ -29,8 +29,8 @@ impl fmt::Debug for RoadTrack {
 impl RoadTrack {
     /// The track with the harmonics' amplitudes, each times its contact-patch factor
     /// [`patch_factor`]`(n_k, contact_length)` (1 for a point contact), and these phases (rad,
-    /// one per harmonic), by the pruned inverse DFT `pruned` with `buffer` (its `M` points)
-    /// and `scratch` (both shared by the tracks of a profile).
+    /// one per harmonic), by the pruned inverse DFT `pruned` (its plan and buffers shared by
+    /// the tracks of a profile).
     fn from_harmonics(
         harmonics: &Harmonics,
         phase: &[f64],
