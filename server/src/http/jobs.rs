@@ -9,12 +9,10 @@ use super::limits::{
     PROCESS_ID, RESULT_READ_RETRY_AFTER_S, RESULT_READ_WAIT_S,
 };
 use super::problem::Problem;
-use super::{blocking, json_response, App};
+use super::{blocking, derived, json_response, App};
 use crate::queue::{plot_part, CSV_PART};
 use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
-use agrivib_scenarios::{
-    time_series_csv, BatchRequest, FieldError, Scenario, ScenarioRequest, ScenarioResult,
-};
+use agrivib_scenarios::{BatchRequest, FieldError, Scenario, ScenarioRequest};
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
@@ -491,9 +489,9 @@ async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     .await
 }
 
-/// A stored part of a successful job's result (`Ok((true, part))`), or its whole result when
-/// it has no such part (`Ok((false, result))`: results stored before parts existed), or why
-/// there is none; one look at the job. The caller holds a [`result_read_turn`].
+/// A stored part of a successful job's result (`Ok((true, part))`: a plot extract or the CSV,
+/// stored by builds before these were drawn from the result), or its whole result when it has
+/// no such part (`Ok((false, result))`), or why there is none; one look at the job. The caller holds a [`result_read_turn`].
 async fn load_part_or_result(
     app: &Arc<App>,
     id: &str,
@@ -507,19 +505,6 @@ async fn load_part_or_result(
         }
         let body = app.store.result(&id)?.ok_or_else(|| no_result(&job))?;
         Ok((false, body))
-    })
-    .await
-}
-
-/// Something drawn from stored result JSON (a part or the whole), off the runtime.
-async fn render<T: Send + 'static>(
-    body: String,
-    render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
-) -> Result<T, Problem> {
-    blocking(move || {
-        let result: ScenarioResult = serde_json::from_str(&body)
-            .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
-        render(&result)
     })
     .await
 }
@@ -550,9 +535,10 @@ pub async fn job_time_series_csv(
     let _turn = result_read_turn(&app).await?;
     let csv = match load_part_or_result(&app, &id, CSV_PART.to_string()).await? {
         (true, csv) => csv,
-        (false, result) => {
-            render(result, |result| {
-                time_series_csv(result).ok_or_else(|| {
+        (false, result) => blocking(move || {
+            derived::stored_csv(&result)
+                .map_err(Problem::internal)?
+                .ok_or_else(|| {
                     Problem::new(
                         StatusCode::NOT_FOUND,
                         "no-time-series",
@@ -561,9 +547,8 @@ pub async fn job_time_series_csv(
                     )
                     .field("time_series", Value::Null)
                 })
-            })
-            .await?
-        }
+        })
+        .await?,
     };
     Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/csv")], csv).into_response())
 }
@@ -585,16 +570,18 @@ pub async fn job_plot(
     };
     let _turn = result_read_turn(&app).await?;
     let (_, body) = load_part_or_result(&app, &id, plot_part(&channel)).await?;
-    let svg = render(body, move |result| {
-        agrivib_report::plot::channel_svg(result, &channel).ok_or_else(|| {
-            Problem::new(
-                StatusCode::NOT_FOUND,
-                "no-such-channel",
-                "No such channel",
-                format!("the result has no channel `{channel}`"),
-            )
-            .field("channel", channel)
-        })
+    let svg = blocking(move || {
+        derived::stored_plot(&body, &channel)
+            .map_err(Problem::internal)?
+            .ok_or_else(|| {
+                Problem::new(
+                    StatusCode::NOT_FOUND,
+                    "no-such-channel",
+                    "No such channel",
+                    format!("the result has no channel `{channel}`"),
+                )
+                .field("channel", channel)
+            })
     })
     .await?;
     Ok((

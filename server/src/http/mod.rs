@@ -5,6 +5,7 @@
 //! - [`body`]: request bodies, the `Idempotency-Key`;
 //! - [`documents`]: the answers as types (status, lists, batches, health, model);
 //! - [`jobs`]: submit, list, follow, cancel, results, plots, CSV;
+//! - [`derived`]: a plot or the CSV, drawn from a stored result when asked for;
 //! - [`batches`]: a batch's summary table (JSON, CSV) and its plot;
 //! - [`catalog`]: presets, model, schemas, OpenAPI, health;
 //! - [`frf`]: the model's transfer functions, answered at once;
@@ -21,6 +22,7 @@ pub mod batches;
 pub mod body;
 pub mod catalog;
 pub mod conn;
+pub mod derived;
 pub mod documents;
 pub mod frf;
 pub mod jobs;
