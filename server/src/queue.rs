@@ -25,10 +25,14 @@
 
 //!
 //! By concern: [`run`] (running one job: its progress, its result), [`shared`] (the shared
-//! store's claims, its listener and its reaper).
+//! store's claims, its listener and its reaper), [`events`] (waking the status requests that
+//! wait for a job to end).
 
+mod events;
 mod run;
 mod shared;
+
+pub use events::{JobEvents, JobWatch};
 
 pub use run::{plot_part, CSV_PART, SUMMARY_PART};
 pub use shared::SHARED_POLL_INTERVAL;
@@ -147,6 +151,8 @@ pub struct Queue {
     watchdog: Mutex<Option<JoinHandle<()>>>,
     /// This process's name in a shared store's leases: host and pid.
     worker_id: String,
+    /// The status requests waiting for a job to end (`Prefer: wait`).
+    events: Arc<JobEvents>,
 }
 
 /// Runs blocking store work from wherever this is called: on the async runtime it leaves
@@ -251,6 +257,7 @@ impl Queue {
             workers: Mutex::new(Vec::new()),
             watchdog: Mutex::new(None),
             worker_id: worker_id(),
+            events: Arc::default(),
         });
         let handles = (0..queue.settings.workers)
             .map(|i| {
@@ -278,6 +285,12 @@ impl Queue {
 
     pub fn settings(&self) -> &QueueSettings {
         &self.settings
+    }
+
+    /// The status requests waiting for a job to end; woken when a job ends in this process
+    /// (on a shared store, a job another process ends wakes nobody here).
+    pub fn events(&self) -> &Arc<JobEvents> {
+        &self.events
     }
 
     /// Holds `slots` places in the queue, or says when to try again.
@@ -320,6 +333,8 @@ impl Queue {
             }
             _ => {}
         }
+        // The store has it dismissed already.
+        self.events.ended(id);
     }
 
     pub fn snapshot(&self) -> QueueSnapshot {
@@ -405,6 +420,7 @@ impl Queue {
                 if let Err(e) = self.store.fail_held(&id, lease.as_deref(), &reason) {
                     eprintln!("agrivib: job {id}: {e}");
                 }
+                self.events.ended(&id);
             }
         }
     }
@@ -459,6 +475,9 @@ impl Queue {
                 }
             }
             lock(&self.running).remove(&next.id);
+            // Whatever its end (a result, a failure, handed back at a shutdown), it is in the
+            // store now.
+            self.events.ended(&next.id);
         }
     }
 

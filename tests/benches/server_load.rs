@@ -38,7 +38,7 @@ fn spectral_job() -> Value {
     json!({"preset": RANDOM_ROAD, "overrides": {"method": "spectral", "time_series": null}})
 }
 
-/// Submits, polls to the end, downloads the result; returns the latency.
+/// Submits, waits for the end (a long-poll), downloads the result; returns the latency.
 fn one_job(client: &Client, job: &Value) -> Duration {
     let started = Instant::now();
     let id = client.submit(job);
@@ -140,7 +140,7 @@ fn main() {
     }
     let rounds = if servers.len() > 1 { PAIRED_ROUNDS } else { 1 };
     let workers = servers[0].1.client().get("/healthz").json()["queue"]["workers"].clone();
-    println!("server_load: {workers} workers, loopback, latency = submit → result downloaded (polling every {:?})", server_support::POLL_INTERVAL);
+    println!("server_load: {workers} workers, loopback, latency = submit → result downloaded (status held until the job ends, Prefer: wait={}; a build without it polled every {:?})", server_support::LONG_POLL_S, server_support::POLL_INTERVAL);
     println!("server_load: build    job       clients  jobs  jobs/s  of limit   p50 s   p99 s");
     let spectral_levels =
         SPECTRAL_LEVELS.map(|(c, n)| (spectral_job(), "spectral", c, n, spectral_limit));

@@ -1,7 +1,7 @@
-//! Request bodies and headers: the JSON of a POST, the `Idempotency-Key`, and the canonical
+//! Request bodies and headers: the JSON of a POST, the `Idempotency-Key`, `Prefer: wait`, and the canonical
 //! form of a body that decides whether two requests are the same.
 
-use super::limits::MAX_IDEMPOTENCY_KEY_BYTES;
+use super::limits::{MAX_IDEMPOTENCY_KEY_BYTES, MAX_PREFER_WAIT_S};
 use super::problem::Problem;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
@@ -124,6 +124,43 @@ pub fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Problem> {
         )));
     }
     Ok(Some(key.to_string()))
+}
+
+/// The `wait` preference of a status request (`Prefer: wait=N`, RFC 7240 §4.3): how long
+/// to hold the answer for the job to end, at most [`MAX_PREFER_WAIT_S`] s. Other preferences
+/// in the header are ignored; a `wait` that is not a whole number of seconds in range is a 400
+/// naming the header and its value.
+pub fn prefer_wait(headers: &HeaderMap) -> Result<Option<u64>, Problem> {
+    for value in headers.get_all("prefer") {
+        let text = String::from_utf8_lossy(value.as_bytes()).into_owned();
+        for preference in text.split(',') {
+            // A preference's parameters (`; …`) are not the wait's.
+            let token = preference.split(';').next().unwrap_or("").trim();
+            let Some((name, seconds)) = token.split_once('=') else {
+                continue;
+            };
+            if !name.trim().eq_ignore_ascii_case("wait") {
+                continue;
+            }
+            let seconds = seconds.trim().trim_matches('"');
+            return match seconds.parse::<u64>() {
+                Ok(n) if n <= MAX_PREFER_WAIT_S && seconds.bytes().all(|b| b.is_ascii_digit()) => {
+                    Ok(Some(n))
+                }
+                _ => Err(Problem::new(
+                    StatusCode::BAD_REQUEST,
+                    "invalid-header",
+                    "Invalid header",
+                    format!(
+                        "Prefer: wait must be a whole number of seconds from 0 to \
+                         {MAX_PREFER_WAIT_S}, not `{seconds}`"
+                    ),
+                )
+                .field("Prefer", text.clone())),
+            };
+        }
+    }
+    Ok(None)
 }
 
 /// What an idempotency key is bound to: the route and the canonical body.

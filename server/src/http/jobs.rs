@@ -2,7 +2,7 @@
 //! successful job's result, plots and time series.
 
 use super::batches::swept_of;
-use super::body::{fingerprint, idempotency_key, json_body, new_id};
+use super::body::{fingerprint, idempotency_key, json_body, new_id, prefer_wait};
 use super::documents::{job_path, labelled_status_info, BatchAccepted, JobList, Link, StatusInfo};
 use super::limits::{
     DEFAULT_PAGE_LIMIT, MAX_CONCURRENT_RESULT_READS, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S,
@@ -10,7 +10,7 @@ use super::limits::{
 };
 use super::problem::Problem;
 use super::{blocking, derived, json_response, App};
-use crate::queue::{plot_part, CSV_PART};
+use crate::queue::{plot_part, JobEvents, CSV_PART, SHARED_POLL_INTERVAL};
 use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
 use agrivib_scenarios::{BatchRequest, FieldError, Scenario, ScenarioRequest};
 use axum::body::Bytes;
@@ -379,15 +379,53 @@ async fn load_job(app: &Arc<App>, id: &str) -> Result<JobRecord, Problem> {
     .await
 }
 
-/// `GET /v1/jobs/{id}`
+/// `GET /v1/jobs/{id}`. With `Prefer: wait=N` the answer waits until the job has ended or
+/// `N` s have passed, whichever is first, and says `Preference-Applied: wait=N`.
 pub async fn job_status(
     State(app): State<Arc<App>>,
     id: Result<Path<String>, PathRejection>,
+    headers: HeaderMap,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
-    let job = load_job(&app, &id).await?;
+    let wait = prefer_wait(&headers)?;
+    let job = match wait {
+        None => load_job(&app, &id).await?,
+        Some(seconds) => wait_for_end(&app, &id, Duration::from_secs(seconds)).await?,
+    };
     let swept = blocking(move || swept_of(&app.store, &id)).await?;
-    Ok(status_response(StatusCode::OK, &job, swept))
+    let mut response = status_response(StatusCode::OK, &job, swept);
+    if let Some(seconds) = wait {
+        response.headers_mut().insert(
+            "preference-applied",
+            HeaderValue::from_str(&format!("wait={seconds}")).expect("a header value"),
+        );
+    }
+    Ok(response)
+}
+
+/// The job once it has ended, or as it is when `wait` has passed. Woken by whoever ends the
+/// job in this process ([`crate::queue::JobEvents`]); on a shared store, where another
+/// process may end it, the store is read again every [`SHARED_POLL_INTERVAL`] as well.
+async fn wait_for_end(app: &Arc<App>, id: &str, wait: Duration) -> Result<JobRecord, Problem> {
+    let deadline = tokio::time::Instant::now() + wait;
+    let watch = JobEvents::watch(app.queue.events(), id);
+    loop {
+        // Made before the read, so that an end written after the read still wakes this.
+        let ended = watch.ended.notified();
+        tokio::pin!(ended);
+        ended.as_mut().enable();
+        let job = load_job(app, id).await?;
+        let now = tokio::time::Instant::now();
+        if job.status.is_finished() || now >= deadline {
+            return Ok(job);
+        }
+        let until = if app.store.is_shared() {
+            deadline.min(now + SHARED_POLL_INTERVAL)
+        } else {
+            deadline
+        };
+        let _ = tokio::time::timeout_at(until, ended).await;
+    }
 }
 
 /// `DELETE /v1/jobs/{id}`: a queued job is dismissed at once, a running one is stopped; a

@@ -10,6 +10,8 @@ pub const DEFAULT_PAGE_LIMIT: u32 = 100;
 pub const MAX_PAGE_LIMIT: u32 = 1000;
 /// The `Retry-After` of a job that is queued or running, s.
 pub const POLL_RETRY_AFTER_S: u64 = 1;
+/// The longest a status request may ask to be held for its job to end (`Prefer: wait=N`), s.
+pub const MAX_PREFER_WAIT_S: u64 = 30;
 /// The largest error body of axum's own that is copied into a problem's detail, bytes.
 pub const MAX_REJECTION_TEXT: usize = 4096;
 /// Every job runs the one process: a scenario.

@@ -7,7 +7,7 @@ use super::catalog::schema_names;
 use super::documents::{BatchAccepted, Health, JobList, ModelDocument, PresetList, StatusInfo};
 use super::limits::{
     DEFAULT_PAGE_LIMIT, HEALTH_PATH, MAX_BODY_BYTES, MAX_CONCURRENT_RESULT_READS,
-    MAX_IDEMPOTENCY_KEY_BYTES, MAX_PAGE_LIMIT, PROBLEM_JSON, RESULT_READ_WAIT_S,
+    MAX_IDEMPOTENCY_KEY_BYTES, MAX_PAGE_LIMIT, MAX_PREFER_WAIT_S, PROBLEM_JSON, RESULT_READ_WAIT_S,
 };
 use super::problem::ProblemDocument;
 use crate::store::Status;
@@ -339,7 +339,16 @@ fn paths(c: &mut Components) -> Map<String, Value> {
         "the status document (Retry-After while queued or running)",
         c.schema::<StatusInfo>(),
     );
+    r["200"]["headers"] = json!({"Preference-Applied": {"schema": {"type": "string"},
+        "description": "`wait=N` when the request asked to wait (`Prefer: wait=N`)"}});
+    r["400"] = problem(
+        c,
+        &format!("the Prefer header's wait is not a whole number of seconds from 0 to {MAX_PREFER_WAIT_S} (`Prefer` names the header's value)"),
+    );
     r["404"] = problem(c, "no such job");
+    let prefer = json!({"name": "Prefer", "in": "header", "required": false,
+        "schema": {"type": "string", "examples": ["wait=10"]},
+        "description": format!("`wait=N` (RFC 7240), N from 0 to {MAX_PREFER_WAIT_S} s: the answer waits until the job is successful, failed or dismissed, or N s have passed, whichever is first (then it is the status at that moment, accepted or running); other preferences are ignored")});
     add(
         "/v1/jobs/{id}",
         "get",
@@ -347,7 +356,7 @@ fn paths(c: &mut Components) -> Map<String, Value> {
             c,
             "get_job",
             "a job's status",
-            vec![job_id_parameter()],
+            vec![job_id_parameter(), prefer],
             None,
             r,
         ),

@@ -21,6 +21,8 @@ use std::time::{Duration, Instant};
 const START_TIMEOUT: Duration = Duration::from_secs(30);
 /// One request's time limit.
 const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
+/// The longest a status request asks to be held for its job to end (`Prefer: wait`), s.
+pub const LONG_POLL_S: u64 = 10;
 /// Between two polls of a job's status.
 pub const POLL_INTERVAL: Duration = Duration::from_millis(20);
 /// The paper's random-road preset.
@@ -255,14 +257,33 @@ impl Client {
         }
     }
 
-    /// Polls until the job is finished (successful, failed or dismissed).
+    /// Waits until the job is finished (successful, failed or dismissed): each status request
+    /// asks the server to hold it until the job ends (`Prefer: wait`, at most [`LONG_POLL_S`]
+    /// s); a server that does not (an older build: no `Preference-Applied`) is polled every
+    /// [`POLL_INTERVAL`].
     pub fn wait_finished(&self, id: &str, timeout: Duration) -> Value {
-        self.wait_until(id, timeout, |s| {
-            matches!(
-                s["status"].as_str(),
+        let deadline = Instant::now() + timeout;
+        let path = format!("/v1/jobs/{id}");
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let wait = format!("wait={}", left.as_secs().clamp(1, LONG_POLL_S));
+            let answer = self.send("GET", &path, &[("prefer", &wait)], b"");
+            assert_eq!(answer.status, 200, "{}", answer.body);
+            let status = answer.json();
+            if matches!(
+                status["status"].as_str(),
                 Some("successful" | "failed" | "dismissed")
-            )
-        })
+            ) {
+                return status;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "job {id} still {status} after {timeout:?}"
+            );
+            if answer.header("preference-applied").is_none() {
+                std::thread::sleep(POLL_INTERVAL);
+            }
+        }
     }
 }
 
