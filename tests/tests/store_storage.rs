@@ -2,9 +2,9 @@
 //! rest fails its job and makes the store full (507 for new jobs, `/healthz` degraded) until a
 //! job is deleted; deleted space goes back to the disk (the files shrink); and reads of a
 //! large result take turns, so that 8 plots of a 50 MB result (about the largest the work model
-//! accepts) at once stay under a stated memory bound; a plot or the CSV reads the part of the
-//! result stored for it, and a result stored without parts (by an older agrivib) is still
-//! plotted from the whole.
+//! accepts) at once stay under a stated memory bound; a plot reads the part of the result
+//! stored for it, the CSV is written from the result, and a result stored without parts (by an
+//! older agrivib) is still plotted from the whole.
 //!
 //! On both stores (`AGRIVIB_TEST_STORE=postgres` runs it on PostgreSQL), but for the files:
 //! on PostgreSQL the quota's count of a deleted result drops at once too, while the tables'
@@ -202,8 +202,8 @@ fn plots_and_the_csv_are_the_same_from_their_parts_and_from_the_whole_result() {
     // What an older agrivib left: the result without its parts.
     let parts = remove_parts(&dir.0, &id);
     assert_eq!(
-        parts, 6,
-        "four plots, the CSV and the key metrics a batch summary reads"
+        parts, 5,
+        "four plots and the key metrics a batch summary reads (the CSV is written when asked for)"
     );
     let server = Server::start(&dir.0, &[]);
     assert_eq!(served(&server.client(), &id), from_parts);

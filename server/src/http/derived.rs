@@ -1,6 +1,7 @@
-//! What a plot or the CSV is drawn from: a successful job's stored result (JSON). Neither is
-//! stored; each is a function of the result and is drawn when asked for (at most
-//! [`super::limits::MAX_CONCURRENT_RESULT_READS`] at a time, each parsing one stored result).
+//! A plot or the CSV drawn from what is stored (JSON): the CSV from the whole result (it is not
+//! stored: a function of the result, written when asked for), a plot from its channel's stored
+//! extract (or from the whole result, for results stored without extracts). At most
+//! [`super::limits::MAX_CONCURRENT_RESULT_READS`] run at a time.
 
 use agrivib_scenarios::{time_series_csv, ScenarioResult};
 
@@ -29,8 +30,8 @@ mod tests {
     use agrivib_scenarios::{channel_extract, run, ScenarioRequest};
     use serde_json::json;
 
-    /// What a build that stored the parts served: the plot drawn from the stored channel
-    /// extract, the CSV as the worker wrote it from the result in memory.
+    /// What a build that stored the CSV served, and what a plot is: the plot drawn from the
+    /// stored channel extract, the CSV as the worker wrote it from the result in memory.
     fn as_parts_gave(result: &ScenarioResult, channel: &str) -> (Option<String>, Option<String>) {
         let extract = channel_extract(result, channel).map(|e| serde_json::to_string(&e).unwrap());
         let plot = extract.map(|e| stored_plot(&e, channel).unwrap().unwrap());
@@ -38,7 +39,7 @@ mod tests {
     }
 
     #[test]
-    fn plots_and_csv_drawn_from_the_stored_result_are_the_bytes_the_stored_parts_gave() {
+    fn the_csv_and_plots_drawn_from_the_stored_result_are_the_bytes_the_stored_parts_gave() {
         let csv_series = json!({"rate_hz": 256, "format": "csv", "filter": "none"});
         let mut documents: Vec<_> = agrivib_scenarios::preset_names()
             .into_iter()

@@ -1,13 +1,13 @@
 //! Running one job: its scenario (as submitted, or as stored), its progress writes (which on a
 //! shared store renew its lease and find out when the job left this worker), and its result
-//! with the channels' key metrics a batch summary reads.
+//! with the parts a plot or a batch summary reads.
 
 use super::{
     lock, Queue, Waiting, KEEP_RUNNING, PROGRESS_WRITE_INTERVAL, SHARED_POLL_INTERVAL,
     STOP_CANCELLED, STOP_SHUTDOWN, STOP_TIMED_OUT,
 };
 use crate::store::space::Stored;
-use agrivib_scenarios::{run, RunError, Scenario, ScenarioResult};
+use agrivib_scenarios::{channel_extract, run, RunError, Scenario, ScenarioResult};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
@@ -193,14 +193,13 @@ fn parse_stored_scenario(text: &str) -> Result<Scenario, String> {
         .map_err(|e| format!("the stored scenario is no longer valid: {e}"))
 }
 
-/// Name of the part a channel's plot read, in results stored before plots were drawn from the
-/// result itself: still served when a stored result has it.
+/// Name of the stored part a channel's plot reads ([`result_parts`]).
 pub fn plot_part(channel: &str) -> String {
     format!("plot/{channel}")
 }
 
 /// Name of the part the time series CSV was, in results stored before the CSV was written from
-/// the result itself: still served when a stored result has it.
+/// the result itself when asked for: still served when a stored result has it.
 pub const CSV_PART: &str = "timeseries.csv";
 
 /// Name of the stored part a batch summary reads: the key metrics of each channel
@@ -208,13 +207,21 @@ pub const CSV_PART: &str = "timeseries.csv";
 /// whole result.
 pub const SUMMARY_PART: &str = "summary";
 
-/// What is stored beside a result: only the channels' key metrics, for a batch summary (a
-/// few hundred bytes a channel). A plot and the CSV are functions of the result and are drawn
-/// from it when asked for: stored, the four plot extracts and the CSV of the 60 s preset job
-/// were 2.8 MB beside its 1.45 MB result, each a copy of the result's own arrays.
+/// What is stored beside a result so that a plot or a batch summary reads only what it needs:
+/// each channel's extract (its statistics, PSD and time series), so that plots of a large
+/// result take a bounded memory (`tests/tests/store_storage.rs`), and the channels' key metrics.
+/// The CSV is not stored: it is as large as the result's time series, its read parses the
+/// whole result either way, and stored it was 1.34 of the 4.3 MB the 60 s preset job wrote.
 fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, String)>> {
-    Ok(vec![(
+    let mut parts = Vec::new();
+    for channel in &result.scenario().outputs {
+        if let Some(extract) = channel_extract(result, channel) {
+            parts.push((plot_part(channel), serde_json::to_string(&extract)?));
+        }
+    }
+    parts.push((
         SUMMARY_PART.to_string(),
         serde_json::to_string(&agrivib_scenarios::summary::channel_summaries(result))?,
-    )])
+    ));
+    Ok(parts)
 }
