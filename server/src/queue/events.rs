@@ -76,19 +76,21 @@ mod tests {
         let a2 = JobEvents::watch(&events, "a");
         let b = JobEvents::watch(&events, "b");
         assert_eq!(events.waited(), 2);
-        let (wa1, wa2, wb) = (a1.ended.notified(), a2.ended.notified(), b.ended.notified());
-        tokio::pin!(wa1, wa2, wb);
-        wa1.as_mut().enable();
-        wa2.as_mut().enable();
-        wb.as_mut().enable();
-        events.ended("a");
-        let short = Duration::from_millis(50);
-        assert!(tokio::time::timeout(short, wa1).await.is_ok());
-        assert!(tokio::time::timeout(short, wa2).await.is_ok());
-        assert!(
-            tokio::time::timeout(short, wb).await.is_err(),
-            "b did not end"
-        );
+        {
+            let (wa1, wa2, wb) = (a1.ended.notified(), a2.ended.notified(), b.ended.notified());
+            tokio::pin!(wa1, wa2, wb);
+            wa1.as_mut().enable();
+            wa2.as_mut().enable();
+            wb.as_mut().enable();
+            events.ended("a");
+            let short = Duration::from_millis(50);
+            assert!(tokio::time::timeout(short, wa1).await.is_ok());
+            assert!(tokio::time::timeout(short, wa2).await.is_ok());
+            assert!(
+                tokio::time::timeout(short, wb).await.is_err(),
+                "b did not end"
+            );
+        }
         drop(a1);
         assert_eq!(events.waited(), 2);
         drop(a2);
