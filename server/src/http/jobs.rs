@@ -2,19 +2,17 @@
 //! successful job's result, plots and time series.
 
 use super::batches::swept_of;
-use super::body::{fingerprint, idempotency_key, json_body, new_id};
+use super::body::{fingerprint, idempotency_key, json_body, new_id, prefer_wait};
 use super::documents::{job_path, labelled_status_info, BatchAccepted, JobList, Link, StatusInfo};
 use super::limits::{
     DEFAULT_PAGE_LIMIT, MAX_CONCURRENT_RESULT_READS, MAX_PAGE_LIMIT, POLL_RETRY_AFTER_S,
     PROCESS_ID, RESULT_READ_RETRY_AFTER_S, RESULT_READ_WAIT_S,
 };
 use super::problem::Problem;
-use super::{blocking, json_response, App};
-use crate::queue::{plot_part, CSV_PART};
+use super::{blocking, derived, json_response, App};
+use crate::queue::{plot_part, JobEvents, CSV_PART, SHARED_POLL_INTERVAL};
 use crate::store::{IdempotencyKey, JobRecord, KeyTarget, ListFilter, NewJob, Status};
-use agrivib_scenarios::{
-    time_series_csv, BatchRequest, FieldError, Scenario, ScenarioRequest, ScenarioResult,
-};
+use agrivib_scenarios::{BatchRequest, FieldError, Scenario, ScenarioRequest};
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
@@ -381,15 +379,53 @@ async fn load_job(app: &Arc<App>, id: &str) -> Result<JobRecord, Problem> {
     .await
 }
 
-/// `GET /v1/jobs/{id}`
+/// `GET /v1/jobs/{id}`. With `Prefer: wait=N` the answer waits until the job has ended or
+/// `N` s have passed, whichever is first, and says `Preference-Applied: wait=N`.
 pub async fn job_status(
     State(app): State<Arc<App>>,
     id: Result<Path<String>, PathRejection>,
+    headers: HeaderMap,
 ) -> Result<Response, Problem> {
     let Path(id) = id?;
-    let job = load_job(&app, &id).await?;
+    let wait = prefer_wait(&headers)?;
+    let job = match wait {
+        None => load_job(&app, &id).await?,
+        Some(seconds) => wait_for_end(&app, &id, Duration::from_secs(seconds)).await?,
+    };
     let swept = blocking(move || swept_of(&app.store, &id)).await?;
-    Ok(status_response(StatusCode::OK, &job, swept))
+    let mut response = status_response(StatusCode::OK, &job, swept);
+    if let Some(seconds) = wait {
+        response.headers_mut().insert(
+            "preference-applied",
+            HeaderValue::from_str(&format!("wait={seconds}")).expect("a header value"),
+        );
+    }
+    Ok(response)
+}
+
+/// The job once it has ended, or as it is when `wait` has passed. Woken by whoever ends the
+/// job in this process ([`crate::queue::JobEvents`]); on a shared store, where another
+/// process may end it, the store is read again every [`SHARED_POLL_INTERVAL`] as well.
+async fn wait_for_end(app: &Arc<App>, id: &str, wait: Duration) -> Result<JobRecord, Problem> {
+    let deadline = tokio::time::Instant::now() + wait;
+    let watch = JobEvents::watch(app.queue.events(), id);
+    loop {
+        // Made before the read, so that an end written after the read still wakes this.
+        let ended = watch.ended.notified();
+        tokio::pin!(ended);
+        ended.as_mut().enable();
+        let job = load_job(app, id).await?;
+        let now = tokio::time::Instant::now();
+        if job.status.is_finished() || now >= deadline {
+            return Ok(job);
+        }
+        let until = if app.store.is_shared() {
+            deadline.min(now + SHARED_POLL_INTERVAL)
+        } else {
+            deadline
+        };
+        let _ = tokio::time::timeout_at(until, ended).await;
+    }
 }
 
 /// `DELETE /v1/jobs/{id}`: a queued job is dismissed at once, a running one is stopped; a
@@ -491,9 +527,9 @@ async fn load_result(app: &Arc<App>, id: &str) -> Result<String, Problem> {
     .await
 }
 
-/// A stored part of a successful job's result (`Ok((true, part))`), or its whole result when
-/// it has no such part (`Ok((false, result))`: results stored before parts existed), or why
-/// there is none; one look at the job. The caller holds a [`result_read_turn`].
+/// A stored part of a successful job's result (`Ok((true, part))`: a plot extract or the CSV,
+/// stored by builds before these were drawn from the result), or its whole result when it has
+/// no such part (`Ok((false, result))`), or why there is none; one look at the job. The caller holds a [`result_read_turn`].
 async fn load_part_or_result(
     app: &Arc<App>,
     id: &str,
@@ -507,19 +543,6 @@ async fn load_part_or_result(
         }
         let body = app.store.result(&id)?.ok_or_else(|| no_result(&job))?;
         Ok((false, body))
-    })
-    .await
-}
-
-/// Something drawn from stored result JSON (a part or the whole), off the runtime.
-async fn render<T: Send + 'static>(
-    body: String,
-    render: impl FnOnce(&ScenarioResult) -> Result<T, Problem> + Send + 'static,
-) -> Result<T, Problem> {
-    blocking(move || {
-        let result: ScenarioResult = serde_json::from_str(&body)
-            .map_err(|e| Problem::internal(format!("stored result: {e}")))?;
-        render(&result)
     })
     .await
 }
@@ -550,9 +573,10 @@ pub async fn job_time_series_csv(
     let _turn = result_read_turn(&app).await?;
     let csv = match load_part_or_result(&app, &id, CSV_PART.to_string()).await? {
         (true, csv) => csv,
-        (false, result) => {
-            render(result, |result| {
-                time_series_csv(result).ok_or_else(|| {
+        (false, result) => blocking(move || {
+            derived::stored_csv(&result)
+                .map_err(Problem::internal)?
+                .ok_or_else(|| {
                     Problem::new(
                         StatusCode::NOT_FOUND,
                         "no-time-series",
@@ -561,9 +585,8 @@ pub async fn job_time_series_csv(
                     )
                     .field("time_series", Value::Null)
                 })
-            })
-            .await?
-        }
+        })
+        .await?,
     };
     Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/csv")], csv).into_response())
 }
@@ -585,16 +608,18 @@ pub async fn job_plot(
     };
     let _turn = result_read_turn(&app).await?;
     let (_, body) = load_part_or_result(&app, &id, plot_part(&channel)).await?;
-    let svg = render(body, move |result| {
-        agrivib_report::plot::channel_svg(result, &channel).ok_or_else(|| {
-            Problem::new(
-                StatusCode::NOT_FOUND,
-                "no-such-channel",
-                "No such channel",
-                format!("the result has no channel `{channel}`"),
-            )
-            .field("channel", channel)
-        })
+    let svg = blocking(move || {
+        derived::stored_plot(&body, &channel)
+            .map_err(Problem::internal)?
+            .ok_or_else(|| {
+                Problem::new(
+                    StatusCode::NOT_FOUND,
+                    "no-such-channel",
+                    "No such channel",
+                    format!("the result has no channel `{channel}`"),
+                )
+                .field("channel", channel)
+            })
     })
     .await?;
     Ok((

@@ -1,15 +1,13 @@
 //! Running one job: its scenario (as submitted, or as stored), its progress writes (which on a
 //! shared store renew its lease and find out when the job left this worker), and its result
-//! with the parts a plot or the CSV reads.
+//! with the parts a plot or a batch summary reads.
 
 use super::{
     lock, Queue, Waiting, KEEP_RUNNING, PROGRESS_WRITE_INTERVAL, SHARED_POLL_INTERVAL,
     STOP_CANCELLED, STOP_SHUTDOWN, STOP_TIMED_OUT,
 };
 use crate::store::space::Stored;
-use agrivib_scenarios::{
-    channel_extract, run, time_series_csv, RunError, Scenario, ScenarioResult,
-};
+use agrivib_scenarios::{channel_extract, run, RunError, Scenario, ScenarioResult};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
@@ -200,7 +198,8 @@ pub fn plot_part(channel: &str) -> String {
     format!("plot/{channel}")
 }
 
-/// Name of the stored part the time series CSV is.
+/// Name of the part the time series CSV was, in results stored before the CSV was written from
+/// the result itself when asked for: still served when a stored result has it.
 pub const CSV_PART: &str = "timeseries.csv";
 
 /// Name of the stored part a batch summary reads: the key metrics of each channel
@@ -208,18 +207,17 @@ pub const CSV_PART: &str = "timeseries.csv";
 /// whole result.
 pub const SUMMARY_PART: &str = "summary";
 
-/// What is stored beside a result so that a plot or the CSV reads only what it needs: each
-/// channel's extract (its statistics, PSD and time series), when the scenario asked for a
-/// time series the CSV as served, and the channels' key metrics for a batch summary.
+/// What is stored beside a result so that a plot or a batch summary reads only what it needs:
+/// each channel's extract (its statistics, PSD and time series), so that plots of a large
+/// result take a bounded memory (`tests/tests/store_storage.rs`), and the channels' key metrics.
+/// The CSV is not stored: it is as large as the result's time series, its read parses the
+/// whole result either way, and stored it was 1.34 of the 4.3 MB the 60 s preset job wrote.
 fn result_parts(result: &ScenarioResult) -> serde_json::Result<Vec<(String, String)>> {
     let mut parts = Vec::new();
     for channel in &result.scenario().outputs {
         if let Some(extract) = channel_extract(result, channel) {
             parts.push((plot_part(channel), serde_json::to_string(&extract)?));
         }
-    }
-    if let Some(csv) = time_series_csv(result) {
-        parts.push((CSV_PART.to_string(), csv));
     }
     parts.push((
         SUMMARY_PART.to_string(),
