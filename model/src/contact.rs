@@ -97,7 +97,7 @@ use crate::vehicle::WHEEL_COUNT;
 use configuration::{configuration, finest_level, Configuration};
 use margin::{MarginBound, Window};
 use std::sync::Arc;
-use wheels::{switch_inside, Tyres, Wheels};
+use wheels::{switch_estimate, switch_inside, Tyres, Wheels};
 
 /// A switch time is located to within this, s (the finest dyadic piece of a sub-step is not
 /// longer).
@@ -107,6 +107,14 @@ pub const DETECTION_PHASE: f64 = 0.5;
 /// Switches located per sub-step at most; past it (a contact chattering faster than the
 /// tolerance resolves) the configuration follows the contact at the pieces' ends.
 pub const MAX_SWITCHES_PER_SUBSTEP: usize = 64;
+/// A switch search's bracket longer than `2^SEARCH_DIRECT` finest units is narrowed to
+/// `1/2^SEARCH_SPLIT` of itself around the Hermite estimate in a round, a shorter one to one
+/// unit: on `2^12` units (at most 4.1 µs) the cubic follows the exact signal to about
+/// `(ω_max h)^4 / 384` of its amplitude, 1e-12 at ω_max = 1000 rad/s, so its crossing is
+/// far inside a unit except at a grazing contact (then the search takes another round).
+const SEARCH_SPLIT: u32 = 10;
+/// See [`SEARCH_SPLIT`].
+const SEARCH_DIRECT: u32 = 12;
 /// Contact configurations: every mask of six wheels.
 pub const CONFIGURATION_COUNT: usize = 1 << WHEEL_COUNT;
 
@@ -644,22 +652,11 @@ impl ContactSimulator {
                 pos += len;
                 continue;
             }
-            // Bisect: the bracket [lo, lo + 2^(finest - l)], its right end's state kept.
             self.searches += 1;
-            let (mut lo, mut x_lo, mut w_lo) = (pos, x, wa);
-            let (mut x_hi, mut w_hi) = (xb, wb);
-            for l in level + 1..=finest {
-                let half: u64 = 1 << (finest - l);
-                let (x_mid, w_mid) = self.piece(mask, &x_lo, s, lo, l);
-                if switch_inside(mask, &w_lo, &w_mid, half as f64 * unit) {
-                    (x_hi, w_hi) = (x_mid, w_mid);
-                } else {
-                    (lo, x_lo, w_lo) = (lo + half, x_mid, w_mid);
-                }
-            }
-            pos = lo + 1;
-            x = x_hi;
-            let contact = w_hi.contact();
+            let (end, x_end, w_end) = self.locate(mask, s, (pos, len), (x, wa), (xb, wb));
+            pos = end;
+            x = x_end;
+            let contact = w_end.contact();
             if contact != mask {
                 located += 1;
                 self.switches += 1;
@@ -667,12 +664,74 @@ impl ContactSimulator {
                 mask = contact;
                 wa = self.wheels_at(mask, &x, s, pos as f64 * unit);
             } else {
-                wa = w_hi;
+                wa = w_end;
             }
         }
         self.state = x;
         self.mask = mask;
         self.end_wheels = Some((mask, wa));
+    }
+
+    /// Locates the first switch in the piece `bracket` = (start, length) in finest units of
+    /// the sub-step `s`, whose test fired, from the state and wheels at its start `a` and its
+    /// end `b` (both exact, under `mask`): the end of the one-unit piece that holds it, with
+    /// the state and wheels there (or the bracket's end when no smaller piece's test fires:
+    /// a suspected excursion that was none).
+    ///
+    /// Each round estimates the switch on the bracket's Hermite cubics (the exact values and
+    /// rates at its ends, [`wheels::switch_estimate`]), then walks exact pieces (binary, the
+    /// longest first) to the aligned sub-bracket of `1/2^`[`SEARCH_SPLIT`] of the bracket that
+    /// holds the estimate (one unit once the bracket is at most `2^`[`SEARCH_DIRECT`] units)
+    /// and over it, each piece tested as the walk tests it: the first whose test fires is the
+    /// next bracket, else what is left after the sub-bracket. Every bracket is the exact
+    /// solution's and shorter than the last, so the search ends on one unit, as a bisection
+    /// does: the switch is within one unit ≤ [`SWITCH_TIME_TOLERANCE`] of the located time,
+    /// and only where it lies within the tolerance depends on the estimates. A bracket of
+    /// `2^19` units takes two rounds when they hold: about 11 exact pieces where a bisection
+    /// takes 19.
+    #[inline(always)]
+    fn locate(
+        &mut self,
+        mask: ContactMask,
+        s: &Substep,
+        bracket: (u64, u64),
+        a: (State, Wheels),
+        b: (State, Wheels),
+    ) -> (u64, State, Wheels) {
+        let finest = self.dyadic.1;
+        let unit = s.dt / (1u64 << finest) as f64;
+        let (mut lo, mut n) = bracket;
+        let ((mut x_lo, mut w_lo), (mut x_hi, mut w_hi)) = (a, b);
+        'round: while n > 1 {
+            let f = switch_estimate(mask, &w_lo, &w_hi, n as f64 * unit).unwrap_or(0.5);
+            let width = if n <= 1 << SEARCH_DIRECT {
+                1
+            } else {
+                1u64 << (63 - (n >> SEARCH_SPLIT).max(1).leading_zeros())
+            };
+            let offset = ((f * n as f64) as u64).min(n - 1) / width * width;
+            let end = (offset + width).min(n);
+            let (mut at, mut x_at, mut w_at) = (0u64, x_lo, w_lo);
+            for span in [offset, end - offset] {
+                let mut rest = span;
+                while rest > 0 {
+                    let len = 1u64 << (63 - rest.leading_zeros());
+                    rest -= len;
+                    let level = finest - len.trailing_zeros() as usize;
+                    let (x_e, w_e) = self.piece(mask, &x_at, s, lo + at, level);
+                    if switch_inside(mask, &w_at, &w_e, len as f64 * unit) {
+                        (lo, n, x_lo, w_lo, x_hi, w_hi) = (lo + at, len, x_at, w_at, x_e, w_e);
+                        continue 'round;
+                    }
+                    (at, x_at, w_at) = (at + len, x_e, w_e);
+                }
+            }
+            if at == n {
+                return (lo + n, x_at, w_at);
+            }
+            (lo, n, x_lo, w_lo) = (lo + at, n - at, x_at, w_at);
+        }
+        (lo + 1, x_hi, w_hi)
     }
 
     /// The inputs the outputs see: the inputs now with, at each wheel off the road, the force

@@ -73,6 +73,111 @@ impl Wheels {
     }
 }
 
+/// The cubic Hermite interpolant of values `p0`, `p1` and scaled rates `d0 = h m0`,
+/// `d1 = h m1` at the fraction `s` of its piece.
+#[inline(always)]
+fn hermite_at(p0: f64, d0: f64, p1: f64, d1: f64, s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+        + (s3 - 2.0 * s2 + s) * d0
+        + (-2.0 * s3 + 3.0 * s2) * p1
+        + (s3 - s2) * d1
+}
+
+/// The first fraction `s` of a piece of length `h` at which the cubic Hermite interpolant of
+/// values `p0`, `p1` and rates `m0`, `m1` falls to 0 or below (`falling`) or rises above 0
+/// (not `falling`); None: nowhere in the piece. The cubic is monotone between the roots of
+/// its derivative: the first stretch whose end is past 0 holds the crossing, bisected on the
+/// cubic (arithmetic only: this is an estimate, which [`super::ContactSimulator`]'s search
+/// checks by exact pieces).
+fn first_crossing(p0: f64, m0: f64, p1: f64, m1: f64, h: f64, falling: bool) -> Option<f64> {
+    let past = |v: f64| if falling { v <= 0.0 } else { v > 0.0 };
+    if past(p0) {
+        return Some(0.0);
+    }
+    let (d0, d1) = (h * m0, h * m1);
+    // H'(s) = a s² + b s + c, as in `hermite_range`
+    let a = 6.0 * p0 + 3.0 * d0 - 6.0 * p1 + 3.0 * d1;
+    let b = -6.0 * p0 - 4.0 * d0 + 6.0 * p1 - 2.0 * d1;
+    let c = d0;
+    let mut ends = [2.0f64; 3];
+    if a.abs() <= 1e-300 {
+        if b != 0.0 {
+            ends[0] = -c / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            ends[0] = (-b + r) / (2.0 * a);
+            ends[1] = (-b - r) / (2.0 * a);
+        }
+    }
+    ends[2] = 1.0;
+    for e in ends.iter_mut() {
+        if !(*e > 0.0 && *e < 1.0) {
+            *e = 1.0;
+        }
+    }
+    ends.sort_by(f64::total_cmp);
+    let mut left = 0.0;
+    for right in ends {
+        if past(hermite_at(p0, d0, p1, d1, right)) {
+            let (mut l, mut r) = (left, right);
+            for _ in 0..48 {
+                let m = 0.5 * (l + r);
+                if past(hermite_at(p0, d0, p1, d1, m)) {
+                    r = m;
+                } else {
+                    l = m;
+                }
+            }
+            return Some(r);
+        }
+        left = right;
+    }
+    None
+}
+
+/// The earliest fraction of a piece of length `h` (from `wa` to `wb`, under `mask`) at which
+/// the Hermite interpolants show the contact changing: a wheel on the road whose deflection
+/// or load falls to 0, a wheel off it whose deflection and load are both above 0 (the later
+/// of their first rises). None: nowhere (then the search halves the bracket).
+pub(super) fn switch_estimate(mask: ContactMask, wa: &Wheels, wb: &Wheels, h: f64) -> Option<f64> {
+    let mut first: Option<f64> = None;
+    for i in 0..WHEEL_COUNT {
+        let on = mask & (1 << i) != 0;
+        let delta = first_crossing(
+            wa.delta[i],
+            wa.delta_rate[i],
+            wb.delta[i],
+            wb.delta_rate[i],
+            h,
+            on,
+        );
+        let load = first_crossing(
+            wa.load[i],
+            wa.load_rate[i],
+            wb.load[i],
+            wb.load_rate[i],
+            h,
+            on,
+        );
+        let s = if on {
+            match (delta, load) {
+                (Some(d), Some(l)) => Some(d.min(l)),
+                (d, l) => d.or(l),
+            }
+        } else {
+            delta.zip(load).map(|(d, l)| d.max(l))
+        };
+        if let Some(s) = s {
+            first = Some(first.map_or(s, |f| f.min(s)));
+        }
+    }
+    first
+}
+
 /// Min and max over `[0, h]` of the cubic Hermite interpolant of values `p0`, `p1` and rates
 /// `m0`, `m1` at its ends.
 #[inline(always)]
@@ -85,11 +190,7 @@ fn hermite_range(p0: f64, m0: f64, p1: f64, m1: f64, h: f64) -> (f64, f64) {
     let c = d0;
     let mut consider = |s: f64| {
         if s > 0.0 && s < 1.0 {
-            let (s2, s3) = (s * s, s * s * s);
-            let v = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
-                + (s3 - 2.0 * s2 + s) * d0
-                + (-2.0 * s3 + 3.0 * s2) * p1
-                + (s3 - s2) * d1;
+            let v = hermite_at(p0, d0, p1, d1, s);
             lo = lo.min(v);
             hi = hi.max(v);
         }
