@@ -39,12 +39,15 @@
 //! rates at both ends; the rates include the tones' forces, which act on the wheels too,
 //! `contact_wheels.rs`): with `ω_max h ≤ 0.5` the cubic follows the exact signal to about
 //! `(ω_max h)^4 / 384 ≈ 2e-4` of its amplitude, so only a grazing contact shallower than that
-//! can go unseen. A piece with a switch is bisected on the same dyadic grid, each half
-//! propagated exactly from the left end of the bracket, down to pieces of
-//! `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`]: the switch time is located to within that
-//! tolerance (the state there is the exact solution of the old configuration at the bracket's
-//! right end, then the new configuration runs from it). The piece grid is fixed by `dt`, not
-//! by where switches fall, so a switch costs about `2K` extra exact steps. In a run (the
+//! can go unseen. A piece with a switch is searched on the same dyadic grid
+//! (`contact_search.rs`): the Hermite cubics of the bracket estimate the switch, exact pieces
+//! walk to a sub-bracket around the estimate, each tested, and the first that holds the
+//! switch is the next bracket, down to one piece of `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`]:
+//! the switch time is located to within that tolerance (the state there is the exact
+//! solution of the old configuration at the bracket's right end, then the new configuration
+//! runs from it). The piece grid is fixed by `dt`, not by where switches fall; a switch
+//! costs about 12 exact pieces (a bisection took `K` minus the detection level, 19 at
+//! 2560 Hz). In a run (the
 //! external inputs 0) a sub-step that is one piece is one pass over the columns of its
 //! `[Φ G Γ0 Γ1]` that can be non-zero, as the linear sampler's, then the test at its end.
 //!
@@ -81,6 +84,8 @@ mod configuration;
 mod margin;
 #[path = "contact_outputs.rs"]
 mod outputs;
+#[path = "contact_search.rs"]
+mod search;
 #[path = "contact_wheels.rs"]
 mod wheels;
 
@@ -97,7 +102,7 @@ use crate::vehicle::WHEEL_COUNT;
 use configuration::{configuration, finest_level, Configuration};
 use margin::{MarginBound, Window};
 use std::sync::Arc;
-use wheels::{switch_estimate, switch_inside, Tyres, Wheels};
+use wheels::{switch_inside, Tyres, Wheels};
 
 /// A switch time is located to within this, s (the finest dyadic piece of a sub-step is not
 /// longer).
@@ -107,14 +112,6 @@ pub const DETECTION_PHASE: f64 = 0.5;
 /// Switches located per sub-step at most; past it (a contact chattering faster than the
 /// tolerance resolves) the configuration follows the contact at the pieces' ends.
 pub const MAX_SWITCHES_PER_SUBSTEP: usize = 64;
-/// A switch search's bracket longer than `2^SEARCH_DIRECT` finest units is narrowed to
-/// `1/2^SEARCH_SPLIT` of itself around the Hermite estimate in a round, a shorter one to one
-/// unit: on `2^12` units (at most 4.1 µs) the cubic follows the exact signal to about
-/// `(ω_max h)^4 / 384` of its amplitude, 1e-12 at ω_max = 1000 rad/s, so its crossing is
-/// far inside a unit except at a grazing contact (then the search takes another round).
-const SEARCH_SPLIT: u32 = 10;
-/// See [`SEARCH_SPLIT`].
-const SEARCH_DIRECT: u32 = 12;
 /// Contact configurations: every mask of six wheels.
 pub const CONFIGURATION_COUNT: usize = 1 << WHEEL_COUNT;
 
@@ -670,68 +667,6 @@ impl ContactSimulator {
         self.state = x;
         self.mask = mask;
         self.end_wheels = Some((mask, wa));
-    }
-
-    /// Locates the first switch in the piece `bracket` = (start, length) in finest units of
-    /// the sub-step `s`, whose test fired, from the state and wheels at its start `a` and its
-    /// end `b` (both exact, under `mask`): the end of the one-unit piece that holds it, with
-    /// the state and wheels there (or the bracket's end when no smaller piece's test fires:
-    /// a suspected excursion that was none).
-    ///
-    /// Each round estimates the switch on the bracket's Hermite cubics (the exact values and
-    /// rates at its ends, [`wheels::switch_estimate`]), then walks exact pieces (binary, the
-    /// longest first) to the aligned sub-bracket of `1/2^`[`SEARCH_SPLIT`] of the bracket that
-    /// holds the estimate (one unit once the bracket is at most `2^`[`SEARCH_DIRECT`] units)
-    /// and over it, each piece tested as the walk tests it: the first whose test fires is the
-    /// next bracket, else what is left after the sub-bracket. Every bracket is the exact
-    /// solution's and shorter than the last, so the search ends on one unit, as a bisection
-    /// does: the switch is within one unit ≤ [`SWITCH_TIME_TOLERANCE`] of the located time,
-    /// and only where it lies within the tolerance depends on the estimates. A bracket of
-    /// `2^19` units takes two rounds when they hold: about 11 exact pieces where a bisection
-    /// takes 19.
-    #[inline(always)]
-    fn locate(
-        &mut self,
-        mask: ContactMask,
-        s: &Substep,
-        bracket: (u64, u64),
-        a: (State, Wheels),
-        b: (State, Wheels),
-    ) -> (u64, State, Wheels) {
-        let finest = self.dyadic.1;
-        let unit = s.dt / (1u64 << finest) as f64;
-        let (mut lo, mut n) = bracket;
-        let ((mut x_lo, mut w_lo), (mut x_hi, mut w_hi)) = (a, b);
-        'round: while n > 1 {
-            let f = switch_estimate(mask, &w_lo, &w_hi, n as f64 * unit).unwrap_or(0.5);
-            let width = if n <= 1 << SEARCH_DIRECT {
-                1
-            } else {
-                1u64 << (63 - (n >> SEARCH_SPLIT).max(1).leading_zeros())
-            };
-            let offset = ((f * n as f64) as u64).min(n - 1) / width * width;
-            let end = (offset + width).min(n);
-            let (mut at, mut x_at, mut w_at) = (0u64, x_lo, w_lo);
-            for span in [offset, end - offset] {
-                let mut rest = span;
-                while rest > 0 {
-                    let len = 1u64 << (63 - rest.leading_zeros());
-                    rest -= len;
-                    let level = finest - len.trailing_zeros() as usize;
-                    let (x_e, w_e) = self.piece(mask, &x_at, s, lo + at, level);
-                    if switch_inside(mask, &w_at, &w_e, len as f64 * unit) {
-                        (lo, n, x_lo, w_lo, x_hi, w_hi) = (lo + at, len, x_at, w_at, x_e, w_e);
-                        continue 'round;
-                    }
-                    (at, x_at, w_at) = (at + len, x_e, w_e);
-                }
-            }
-            if at == n {
-                return (lo + n, x_at, w_at);
-            }
-            (lo, n, x_lo, w_lo) = (lo + at, n - at, x_at, w_at);
-        }
-        (lo + 1, x_hi, w_hi)
     }
 
     /// The inputs the outputs see: the inputs now with, at each wheel off the road, the force
