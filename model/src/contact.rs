@@ -75,8 +75,9 @@
 //! 3.7–4.2× before). What is left is the per-sub-step structure: one serial sum over the ~50
 //! columns a sub-step reads (the linear run forms its input products away from its
 //! recurrence), and on grade E (a wheel off in 60 % of the samples) the tested sub-steps
-//! and the switch search, 19 exact pieces a switch from tables that are cold by then (a
-//! quarter of grade E's stepping).
+//! and the switch search, then 19 exact pieces a switch from tables that are cold by then (a
+//! quarter of grade E's stepping), now about 12 (`contact_search.rs`; at load 7 the bench
+//! could not tell the two apart, `docs/performance.md`).
 
 #[path = "contact_configuration.rs"]
 mod configuration;

@@ -2,7 +2,7 @@
 //! its dyadic grid, by exact pieces, to the one-unit piece that holds the switch.
 
 use super::wheels::{switch_estimate, switch_inside, Wheels};
-use super::{ContactMask, ContactSimulator, Substep, SWITCH_TIME_TOLERANCE};
+use super::{ContactMask, ContactSimulator, Substep};
 use crate::state_space::State;
 
 /// A switch search's bracket longer than `2^SEARCH_DIRECT` finest units is narrowed to
@@ -28,7 +28,7 @@ impl ContactSimulator {
     /// and over it, each piece tested as the walk tests it: the first whose test fires is the
     /// next bracket, else what is left after the sub-bracket. Every bracket is the exact
     /// solution's and shorter than the last, so the search ends on one unit, as a bisection
-    /// does: the switch is within one unit ≤ [`SWITCH_TIME_TOLERANCE`] of the located time,
+    /// does: the switch is within one unit ≤ [`super::SWITCH_TIME_TOLERANCE`] of the located time,
     /// and only where it lies within the tolerance depends on the estimates. A bracket of
     /// `2^19` units takes two rounds when they hold: about 11 exact pieces where a bisection
     /// takes 19 (11.9 measured over the 92 switches of the wheel-hop test of
