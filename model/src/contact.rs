@@ -39,12 +39,15 @@
 //! rates at both ends; the rates include the tones' forces, which act on the wheels too,
 //! `contact_wheels.rs`): with `ω_max h ≤ 0.5` the cubic follows the exact signal to about
 //! `(ω_max h)^4 / 384 ≈ 2e-4` of its amplitude, so only a grazing contact shallower than that
-//! can go unseen. A piece with a switch is bisected on the same dyadic grid, each half
-//! propagated exactly from the left end of the bracket, down to pieces of
-//! `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`]: the switch time is located to within that
-//! tolerance (the state there is the exact solution of the old configuration at the bracket's
-//! right end, then the new configuration runs from it). The piece grid is fixed by `dt`, not
-//! by where switches fall, so a switch costs about `2K` extra exact steps. In a run (the
+//! can go unseen. A piece with a switch is searched on the same dyadic grid
+//! (`contact_search.rs`): the Hermite cubics of the bracket estimate the switch, exact pieces
+//! walk to a sub-bracket around the estimate, each tested, and the first that holds the
+//! switch is the next bracket, down to one piece of `dt / 2^K ≤` [`SWITCH_TIME_TOLERANCE`]:
+//! the switch time is located to within that tolerance (the state there is the exact
+//! solution of the old configuration at the bracket's right end, then the new configuration
+//! runs from it). The piece grid is fixed by `dt`, not by where switches fall; a switch
+//! costs about 12 exact pieces (a bisection took `K` minus the detection level, 19 at
+//! 2560 Hz). In a run (the
 //! external inputs 0) a sub-step that is one piece is one pass over the columns of its
 //! `[Φ G Γ0 Γ1]` that can be non-zero, as the linear sampler's, then the test at its end.
 //!
@@ -72,8 +75,9 @@
 //! 3.7–4.2× before). What is left is the per-sub-step structure: one serial sum over the ~50
 //! columns a sub-step reads (the linear run forms its input products away from its
 //! recurrence), and on grade E (a wheel off in 60 % of the samples) the tested sub-steps
-//! and the switch search, 19 exact pieces a switch from tables that are cold by then (a
-//! quarter of grade E's stepping).
+//! and the switch search, then 19 exact pieces a switch from tables that are cold by then (a
+//! quarter of grade E's stepping), now about 12 (`contact_search.rs`; at load 7 the bench
+//! could not tell the two apart, `docs/performance.md`).
 
 #[path = "contact_configuration.rs"]
 mod configuration;
@@ -81,6 +85,8 @@ mod configuration;
 mod margin;
 #[path = "contact_outputs.rs"]
 mod outputs;
+#[path = "contact_search.rs"]
+mod search;
 #[path = "contact_wheels.rs"]
 mod wheels;
 
@@ -644,22 +650,11 @@ impl ContactSimulator {
                 pos += len;
                 continue;
             }
-            // Bisect: the bracket [lo, lo + 2^(finest - l)], its right end's state kept.
             self.searches += 1;
-            let (mut lo, mut x_lo, mut w_lo) = (pos, x, wa);
-            let (mut x_hi, mut w_hi) = (xb, wb);
-            for l in level + 1..=finest {
-                let half: u64 = 1 << (finest - l);
-                let (x_mid, w_mid) = self.piece(mask, &x_lo, s, lo, l);
-                if switch_inside(mask, &w_lo, &w_mid, half as f64 * unit) {
-                    (x_hi, w_hi) = (x_mid, w_mid);
-                } else {
-                    (lo, x_lo, w_lo) = (lo + half, x_mid, w_mid);
-                }
-            }
-            pos = lo + 1;
-            x = x_hi;
-            let contact = w_hi.contact();
+            let (end, x_end, w_end) = self.locate(mask, s, (pos, len), (x, wa), (xb, wb));
+            pos = end;
+            x = x_end;
+            let contact = w_end.contact();
             if contact != mask {
                 located += 1;
                 self.switches += 1;
@@ -667,7 +662,7 @@ impl ContactSimulator {
                 mask = contact;
                 wa = self.wheels_at(mask, &x, s, pos as f64 * unit);
             } else {
-                wa = w_hi;
+                wa = w_end;
             }
         }
         self.state = x;
