@@ -73,6 +73,23 @@ fn wait_status(setup: &Setup, id: &str, wanted: &str, timeout: Duration) -> Valu
     }
 }
 
+/// Polls (bounded) until one of the jobs is `running`: the database restart is then mid-run.
+fn wait_any_running(setup: &Setup, ids: &[String], timeout: Duration) {
+    let client = setup.client();
+    let deadline = Instant::now() + timeout;
+    while !ids
+        .iter()
+        .any(|id| client.status(id)["status"] == "running")
+    {
+        assert!(
+            Instant::now() < deadline,
+            "none of the jobs running within {timeout:?}\n{}",
+            setup.logs()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn sixty_jobs_all_run_once_to_completion_across_three_workers() {
     let _turn = one_at_a_time();
@@ -256,14 +273,11 @@ fn a_database_restart_mid_run_is_survived_by_every_job() {
     let cluster = Cluster::start("restart");
     let setup = Setup::start(&cluster, "restart", 3, 1, LEASE_S);
     let client = setup.client();
-    let ids: Vec<String> = (0..12)
-        .map(|_| {
-            client.submit(
-                &json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 12, "settle_s": 1}}),
-            )
-        })
-        .collect();
-    wait_status(&setup, &ids[0], "running", FINISH);
+    // Jobs long enough to be in flight when the database goes: a 12 s job now ends in
+    // about 50 ms, sooner than the twelve submissions take, so the first job could be past
+    // `running` before it was looked at.
+    let ids: Vec<String> = (0..12).map(|_| client.submit(&long_job())).collect();
+    wait_any_running(&setup, &ids, FINISH);
     cluster.stop_server();
     // While the database is away the server answers 503, never 500.
     let health = client.get("/healthz");
