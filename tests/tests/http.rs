@@ -12,8 +12,10 @@ use std::time::{Duration, Instant};
 
 /// A job that takes seconds (the paper's 60 s at 2560 Hz, repeated): long enough to be caught
 /// running.
+/// A job that outlasts a 1 s time limit with room to spare (a 600 s job now runs in under
+/// a second on a quiet machine).
 fn long_job() -> Value {
-    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 600}})
+    json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 1600, "time_series": null}})
 }
 
 const FINISH: Duration = Duration::from_secs(120);

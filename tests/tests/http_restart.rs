@@ -64,7 +64,10 @@ fn sigterm_puts_the_running_job_back_for_the_next_start() {
     let dir = TempDir::new("sigterm");
     let mut server = Server::start(&dir.0, &["--workers", "1"]);
     let client = server.client();
-    let id = client.submit(&json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 600}}));
+    // Long enough to outlast the second start's 1 s limit: a 600 s job now runs in under 1 s.
+    let id = client.submit(
+        &json!({"preset": RANDOM_ROAD, "overrides": {"duration_s": 1600, "time_series": null}}),
+    );
     client.wait_until(&id, FINISH, |s: &Value| s["status"] == "running");
     assert!(
         server.terminate(Duration::from_secs(20)),
