@@ -276,17 +276,16 @@ fn serve(mut connection: Connection, queued: mpsc::Receiver<Request>, counts: &C
                 Err(_) => break,
             }
         }
-        if commit_group(&connection, group) {
-            counts.commits.fetch_add(1, Ordering::SeqCst);
-        }
+        commit_group(&connection, group, &counts.commits);
     }
     // The store is closing: what was left for an idle moment is done now.
     idle.drain(..).for_each(|w| (w.work)(&mut connection));
 }
 
-/// Runs the group's writes in one transaction, commits it, and answers each caller; whether
-/// a transaction was committed.
-fn commit_group(connection: &Connection, group: Vec<Box<dyn Write>>) -> bool {
+/// Runs the group's writes in one transaction, commits it, and answers each caller. A commit
+/// is counted in `commits` before any caller is answered, so that a caller who has its answer
+/// sees its commit counted.
+fn commit_group(connection: &Connection, group: Vec<Box<dyn Write>>, commits: &AtomicU64) {
     let mut ran: Vec<Box<dyn Write>> = Vec::with_capacity(group.len());
     for mut write in group {
         if connection.is_autocommit() {
@@ -312,17 +311,19 @@ fn commit_group(connection: &Connection, group: Vec<Box<dyn Write>>) -> bool {
         }
     }
     if ran.is_empty() {
-        return false;
+        return;
     }
     let committed = connection.execute_batch("COMMIT");
     if committed.is_err() && !connection.is_autocommit() {
         connection.execute_batch("ROLLBACK").ok();
     }
     let committed = committed.as_ref().map(|_| ());
+    if committed.is_ok() {
+        commits.fetch_add(1, Ordering::SeqCst);
+    }
     for write in ran {
         write.answer(committed);
     }
-    committed.is_ok()
 }
 
 #[cfg(test)]
@@ -376,7 +377,7 @@ mod tests {
             c.execute("INSERT INTO t (name) VALUES ('a')", [])
         });
         let (c, c_answer) = queued(insert("c"));
-        commit_group(&connection, vec![a, b, c]);
+        commit_group(&connection, vec![a, b, c], &AtomicU64::new(0));
         assert_eq!(a_answer.recv().unwrap().unwrap().unwrap(), 1);
         let b_error = b_answer.recv().unwrap().unwrap().unwrap_err();
         assert_eq!(
@@ -402,7 +403,7 @@ mod tests {
         let (a, a_answer) = queued(insert("a"));
         let (dangling, dangling_answer) =
             queued(|c: &Connection| c.execute("INSERT INTO child VALUES ('nobody')", []));
-        commit_group(&connection, vec![a, dangling]);
+        commit_group(&connection, vec![a, dangling], &AtomicU64::new(0));
         for answer in [a_answer, dangling_answer] {
             let error = answer.recv().unwrap().unwrap().unwrap_err();
             assert_eq!(
