@@ -8,10 +8,12 @@ use serde_json::{json, Value};
 use server_support::{short_random_road, Client, Server, TempDir, RANDOM_ROAD};
 use std::time::{Duration, Instant};
 
-/// A job that spends seconds in the stepper.
+/// A job that spends seconds in the stepper: the longest record (1600 s) with unilateral
+/// tyres, about 4 s here, where the same with linear tyres and one output now ends in about
+/// 1.2 s, within the test's 1 s wait and 0.3 s before its cancel.
 fn long_job() -> Value {
     json!({"preset": RANDOM_ROAD, "overrides": {
-        "duration_s": 1600.0, "settle_s": 10.0, "outputs": ["a_cab"]
+        "duration_s": 1600.0, "settle_s": 10.0, "time_series": null, "tyre_contact": "unilateral"
     }})
 }
 
