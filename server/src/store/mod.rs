@@ -108,6 +108,15 @@ pub struct IdempotencyKey<'a> {
     pub fingerprint: &'a str,
 }
 
+/// The job an idempotency key names: the one job of a single submission; a batch's key names
+/// its batch instead (`None`).
+pub fn key_job_id<'a>(jobs: &'a [NewJob], batch_id: Option<&str>) -> Option<&'a str> {
+    match batch_id {
+        None => jobs.first().map(|j| j.id.as_str()),
+        Some(_) => None,
+    }
+}
+
 /// What an idempotency key already stands for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum KeyTarget {

@@ -269,11 +269,7 @@ impl SqliteStore {
             if let Some(key) = key {
                 // A key whose jobs were deleted is free again.
                 connection.execute("DELETE FROM idempotency_keys WHERE key = ?1", [key.key])?;
-                let job_id = if batch_id.is_none() {
-                    jobs.first().map(|j| j.id.as_str())
-                } else {
-                    None
-                };
+                let job_id = super::key_job_id(&jobs, batch_id.as_deref());
                 connection.execute(
                     "INSERT INTO idempotency_keys (key, fingerprint, job_id, batch_id, created_ms)
                      VALUES (?1, ?2, ?3, ?4, ?5)",
